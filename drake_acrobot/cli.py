@@ -1,0 +1,145 @@
+"""The ``drake-acrobot`` command-line tool.
+
+Exit codes: 0 success; 1 a check failed (``verify`` found a term off);
+2 bad input (one line on stderr naming the problem); 3 a solve failed.
+Progress goes to stderr, results to stdout and the output folder.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+
+import numpy as np
+
+from .errors import AcrobotError
+from .params import AcrobotParams
+
+EXIT_CHECK_FAILED = 1
+EXIT_BAD_INPUT = 2
+EXIT_SOLVE_FAILED = 3
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse that reports bad arguments on one line."""
+
+    def error(self, message: str):  # noqa: D401 - argparse API
+        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message}\n")
+
+
+def progress(message: str) -> None:
+    """One progress line on stderr."""
+    print(f"[drake-acrobot] {message}", file=sys.stderr, flush=True)
+
+
+def _links(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--links must be 2 or 3, got {text!r}") from None
+    if n not in (2, 3):
+        raise argparse.ArgumentTypeError(f"--links must be 2 or 3, got {n}")
+    return n
+
+
+def _torque_limit(text: str) -> float | None:
+    if text.lower() in ("none", "inf", "unlimited"):
+        return None
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--torque-limit must be a number or 'none', got {text!r}"
+                                         ) from None
+
+
+def add_model_arguments(p: argparse.ArgumentParser, *, torque_default: float | None) -> None:
+    """--links, --masses, --lengths, --gravity, --torque-limit."""
+    p.add_argument("--links", type=_links, default=2, help="number of links, 2 or 3 (default 2)")
+    p.add_argument("--masses", type=float, nargs="+", help="tip masses, kg (default all 1)")
+    p.add_argument("--lengths", type=float, nargs="+", help="link lengths, m (default all 1)")
+    p.add_argument("--gravity", type=float, default=9.81, help="m/s^2 (default 9.81)")
+    p.add_argument("--torque-limit", type=_torque_limit, default=torque_default,
+                   help=f"|u| bound per actuated joint, N*m, or 'none' (default {torque_default})")
+
+
+def params_from_args(args) -> AcrobotParams:
+    """Build (and so validate) the parameters named on the command line."""
+    n = args.links
+    masses = args.masses if args.masses is not None else [1.0] * n
+    lengths = args.lengths if args.lengths is not None else [1.0] * n
+    for name, values in (("--masses", masses), ("--lengths", lengths)):
+        if len(values) != n:
+            raise AcrobotError(f"{name} needs {n} values for --links {n}, got {len(values)}")
+    return AcrobotParams(masses=tuple(masses), lengths=tuple(lengths), gravity=args.gravity,
+                         torque_limit=args.torque_limit)
+
+
+def cmd_verify(args) -> int:
+    from .verify import format_report, verify_equations
+
+    report = verify_equations(n_links=args.links, samples=args.samples, seed=args.seed)
+    print(json.dumps(report.to_dict(), indent=2) if args.json else format_report(report))
+    return 0 if report.passed else EXIT_CHECK_FAILED
+
+
+def cmd_simulate(args) -> int:
+    from .export import export_passive
+    from .simulate import DEFAULT_INTEGRATOR, check_integration, simulate_passive
+
+    params = params_from_args(args)
+    n = params.n_links
+    q0 = np.array(args.q0 if args.q0 is not None else [np.pi / 3] + [0.0] * (n - 1))
+    v0 = np.array(args.v0 if args.v0 is not None else [0.0] * n)
+    if len(q0) != n or len(v0) != n:
+        raise AcrobotError(f"--q0 and --v0 need {n} values each for --links {n}")
+    check_integration(args.duration, args.accuracy, DEFAULT_INTEGRATOR, args.sample_dt)
+    progress(f"simulating the passive {n}-link acrobot for {args.duration:g} s")
+    result = simulate_passive(params, x0=np.concatenate([q0, v0]), duration=args.duration,
+                              accuracy=args.accuracy, sample_dt=args.sample_dt)
+    out = export_passive(result, args.out)
+    progress(f"energy drift {result.energy_drift:.2e} (relative); wrote {out}")
+    print(json.dumps({"out": str(out), "energy_drift": result.energy_drift,
+                      "wall_time_s": result.wall_time_s}))
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="drake-acrobot", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    p = sub.add_parser("verify", help="cross-check the hand-derived equations against the plant")
+    p.add_argument("--links", type=_links, default=2)
+    p.add_argument("--samples", type=int, default=300, help="random states (default 300)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--json", action="store_true", help="print the report as JSON")
+    p.set_defaults(func=cmd_verify)
+
+    p = sub.add_parser("simulate", help="passive simulation in a Drake Simulator")
+    add_model_arguments(p, torque_default=None)
+    p.add_argument("--q0", type=float, nargs="+", help="initial angles, rad (default pi/3, 0..)")
+    p.add_argument("--v0", type=float, nargs="+", help="initial speeds, rad/s (default 0)")
+    p.add_argument("--duration", type=float, default=10.0, help="s (default 10)")
+    p.add_argument("--accuracy", type=float, default=1e-10, help="integrator target accuracy")
+    p.add_argument("--sample-dt", type=float, default=0.01, help="logging period, s")
+    p.add_argument("--out", required=True, help="output folder (replaced whole)")
+    p.set_defaults(func=cmd_simulate)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except AcrobotError as err:
+        print(f"drake-acrobot: error: {err}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print("drake-acrobot: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

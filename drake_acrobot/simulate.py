@@ -1,0 +1,192 @@
+"""Simulation in a Drake ``Simulator``: passive runs and open-loop replays.
+
+The plant is continuous-time and is integrated by an error-controlled
+integrator (``runge_kutta5`` by default, relative accuracy ``1e-10``). The
+state is logged at a fixed period by a ``VectorLogSink``, so logged samples are
+integrator step ends, not interpolations.
+
+Also here: :func:`integrate_rk4`, a fixed-step RK4 that knows nothing of Drake,
+to integrate the hand-derived ``f(x, u)`` independently.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.systems.analysis import GetIntegrationSchemes, ResetIntegratorFromFlags, Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import LogVectorOutput, TrajectorySource
+from pydrake.trajectories import PiecewisePolynomial
+
+from . import equations as eq
+from .errors import ProblemError
+from .params import AcrobotParams
+from .plant import load_acrobot
+
+DEFAULT_INTEGRATOR = "runge_kutta5"
+DEFAULT_ACCURACY = 1e-10
+
+
+@dataclass(frozen=True)
+class SimulationResult:
+    """A logged simulation.
+
+    Attributes:
+        t: sample times, s, shape (N,).
+        x: states ``[q, v]`` (rad, rad/s) at ``t``, shape (N, 2n).
+        u: torques at the actuated joints (N*m) at ``t``, shape (N, n_u).
+        energy: total energy T + U (J) at ``t``, from the hand-derived equations.
+        integrator: integration scheme's name; accuracy: its target accuracy.
+        wall_time_s: wall-clock time of the simulation.
+    """
+
+    params: AcrobotParams
+    t: np.ndarray
+    x: np.ndarray
+    u: np.ndarray
+    energy: np.ndarray
+    integrator: str
+    accuracy: float
+    wall_time_s: float
+
+    @property
+    def energy_drift(self) -> float:
+        """max_t |E(t) - E(0)| / energy_scale, where energy_scale = g sum m_k (l_1..l_k)."""
+        return float(np.max(np.abs(self.energy - self.energy[0])) / self.params.energy_scale)
+
+
+def check_state(params: AcrobotParams, x0, name: str = "x0") -> np.ndarray:
+    """``x0`` as a float array of length 2n; raises ProblemError otherwise."""
+    n = params.n_links
+    x0 = np.asarray(x0, dtype=float).reshape(-1)
+    if x0.shape == (n,):
+        x0 = np.concatenate([x0, np.zeros(n)])
+    if x0.shape != (2 * n,) or not np.all(np.isfinite(x0)):
+        raise ProblemError(
+            f"{name} must be {n} finite angles (rad) or {2 * n} finite values [q, v], "
+            f"got {np.asarray(x0).tolist()}"
+        )
+    return x0
+
+
+def check_integration(duration: float, accuracy: float, integrator: str, sample_dt: float) -> None:
+    """Raise ProblemError for a non-positive duration, accuracy or period, or unknown scheme."""
+    for name, value in (("duration", duration), ("accuracy", accuracy), ("sample_dt", sample_dt)):
+        if not np.isfinite(value) or value <= 0:
+            raise ProblemError(f"{name} must be finite and > 0, got {value!r}")
+    if integrator not in GetIntegrationSchemes():
+        raise ProblemError(
+            f"unknown integrator {integrator!r}; choose one of {', '.join(GetIntegrationSchemes())}"
+        )
+
+
+def run_simulation(
+    builder: DiagramBuilder,
+    plant,
+    *,
+    params: AcrobotParams,
+    x0: np.ndarray,
+    duration: float,
+    u_port=None,
+    accuracy: float = DEFAULT_ACCURACY,
+    integrator: str = DEFAULT_INTEGRATOR,
+    sample_dt: float = 0.01,
+) -> SimulationResult:
+    """Build the diagram, simulate from ``x0`` for ``duration`` s and log state and input.
+
+    ``u_port`` is the output port wired to the plant's actuation input (logged as
+    ``u``); with ``None`` the actuation input is fixed at zero (a passive run).
+    """
+    check_integration(duration, accuracy, integrator, sample_dt)
+    x_log = LogVectorOutput(plant.get_state_output_port(), builder, sample_dt)
+    u_log = LogVectorOutput(u_port, builder, sample_dt) if u_port is not None else None
+    diagram = builder.Build()
+    simulator = Simulator(diagram)
+    context = simulator.get_mutable_context()
+    plant_context = plant.GetMyMutableContextFromRoot(context)
+    plant.SetPositionsAndVelocities(plant_context, x0)
+    if u_port is None:
+        plant.get_actuation_input_port().FixValue(plant_context, np.zeros(params.n_inputs))
+    ResetIntegratorFromFlags(simulator, integrator, max_step_size=0.1)
+    simulator.get_mutable_integrator().set_target_accuracy(accuracy)
+    start = time.perf_counter()
+    simulator.Initialize()
+    simulator.AdvanceTo(duration)
+    wall = time.perf_counter() - start
+    log = x_log.FindLog(context)
+    t, x = log.sample_times(), log.data().T
+    if u_log is None:
+        u = np.zeros((len(t), params.n_inputs))
+    else:
+        u = u_log.FindLog(context).data().T
+    energy = np.array([eq.total_energy(params, xi) for xi in x])
+    return SimulationResult(params, t, x, u, energy, integrator, accuracy, wall)
+
+
+def simulate_passive(
+    params: AcrobotParams,
+    *,
+    x0,
+    duration: float = 10.0,
+    accuracy: float = DEFAULT_ACCURACY,
+    integrator: str = DEFAULT_INTEGRATOR,
+    sample_dt: float = 0.01,
+) -> SimulationResult:
+    """Simulate the unactuated acrobot (u = 0) from ``x0`` for ``duration`` s.
+
+    ``x0`` is ``[q, v]`` or just ``q`` (then v = 0); the note's runs start at
+    ``q = [pi/3, 0]`` and ``[pi/3, 0, 0]``.
+    """
+    x0 = check_state(params, x0)
+    builder = DiagramBuilder()
+    plant = load_acrobot(params=params, builder=builder).plant
+    return run_simulation(
+        builder, plant, params=params, x0=x0, duration=duration,
+        accuracy=accuracy, integrator=integrator, sample_dt=sample_dt,
+    )
+
+
+def replay_open_loop(
+    params: AcrobotParams,
+    *,
+    u_trajectory: PiecewisePolynomial,
+    x0,
+    duration: float | None = None,
+    accuracy: float = DEFAULT_ACCURACY,
+    integrator: str = DEFAULT_INTEGRATOR,
+    sample_dt: float = 1e-3,
+) -> SimulationResult:
+    """Feed the planned torques ``u_trajectory`` (N*m vs s) open-loop to the plant.
+
+    A ``TrajectorySource`` drives the actuation port; past the trajectory's end
+    it holds the last value. ``duration`` defaults to the trajectory's end time.
+    """
+    x0 = check_state(params, x0)
+    duration = u_trajectory.end_time() if duration is None else duration
+    builder = DiagramBuilder()
+    plant = load_acrobot(params=params, builder=builder).plant
+    source = builder.AddSystem(TrajectorySource(u_trajectory, 0, True))
+    builder.Connect(source.get_output_port(0), plant.get_actuation_input_port())
+    return run_simulation(
+        builder, plant, params=params, x0=x0, duration=duration, u_port=source.get_output_port(0),
+        accuracy=accuracy, integrator=integrator, sample_dt=sample_dt,
+    )
+
+
+def integrate_rk4(
+    f: Callable[[float, np.ndarray], np.ndarray], x0, t: np.ndarray
+) -> np.ndarray:
+    """Classical fixed-step RK4 of ``xdot = f(t, x)`` over the grid ``t``; returns (N, len(x0))."""
+    x = np.empty((len(t), len(x0)))
+    x[0] = x0
+    for k in range(len(t) - 1):
+        h, tk, xk = t[k + 1] - t[k], t[k], x[k]
+        k1 = f(tk, xk)
+        k2 = f(tk + h / 2, xk + h / 2 * k1)
+        k3 = f(tk + h / 2, xk + h / 2 * k2)
+        k4 = f(tk + h, xk + h * k3)
+        x[k + 1] = xk + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    return x
