@@ -14,7 +14,7 @@ $(STAMP): pyproject.toml
 	@touch $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/python examples/demo_2link.py --out out
+	$(BIN)/python examples/demo_2link.py --out out/swingup_2link
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q

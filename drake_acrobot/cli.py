@@ -15,7 +15,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from .errors import AcrobotError
-from .params import AcrobotParams
+from .params import DEFAULT_TORQUE_LIMIT, AcrobotParams
 
 EXIT_CHECK_FAILED = 1
 EXIT_BAD_INPUT = 2
@@ -105,6 +105,60 @@ def cmd_simulate(args) -> int:
     return 0
 
 
+def problem_from_args(args, params):
+    from .swingup import DEFAULT_DURATION, SwingUpProblem
+
+    free = args.min_duration is not None or args.max_duration is not None
+    if free and args.duration is not None:
+        raise AcrobotError("give either --duration or --min-duration/--max-duration, not both")
+    return SwingUpProblem(
+        params=params, knots=args.knots,
+        duration=None if free else (args.duration or DEFAULT_DURATION),
+        min_duration=args.min_duration, max_duration=args.max_duration,
+        duration_weight=args.duration_weight, angle_bound=args.angle_bound,
+        speed_bound=args.speed_bound,
+    )
+
+
+def cmd_swingup(args) -> int:
+    from pathlib import Path
+
+    from .export import export_swingup, swingup_summary
+    from .results import atomic_output_dir, write_json
+    from .simulate import compare_to_plan, replay_open_loop
+    from .solvers import resolve_solver
+    from .swingup import plan_swingup
+
+    params = params_from_args(args)
+    problem = problem_from_args(args, params)
+    solver = resolve_solver(args.solver)
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise AcrobotError(f"--out {out} exists and is not a folder")
+    progress(f"planning the {params.n_links}-link swing-up: {problem.knots} knots, "
+             f"solver {solver}")
+    plan = plan_swingup(problem, solver=solver, progress=lambda m: progress(f"  {m}"))
+    if not plan.success:
+        with atomic_output_dir(out) as tmp:
+            write_json(tmp / "result.json", swingup_summary(plan))
+        print(f"drake-acrobot: swing-up failed: {plan.solver} ended with {plan.status} "
+              f"(cost {plan.cost:.4g}); wrote {out / 'result.json'}", file=sys.stderr)
+        return EXIT_SOLVE_FAILED
+    progress(f"plan found: cost {plan.cost:.4g}, {plan.solve_time_s:.2f} s; replaying open loop")
+    replay = replay_open_loop(params, u_trajectory=plan.u_trajectory, x0=plan.x[0],
+                              duration=plan.duration_s)
+    reports = {"open loop": compare_to_plan(replay, plan.x_trajectory, problem.x_goal,
+                                            plan.duration_s)}
+    replays = {"open loop": replay}
+    export_swingup(plan, out, replays=replays, replay_reports=reports,
+                   animation=not args.no_animation, progress=progress)
+    summary = {k: v for k, v in swingup_summary(plan, reports).items() if k != "stages"}
+    print(json.dumps({"out": str(out), **{k: summary[k] for k in (
+        "success", "solver", "status", "cost", "duration_s", "knots", "solve_time_s",
+        "boundary_error", "dynamics_error_max", "replay_final_error", "replay_drift_time_s")}}))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="drake-acrobot", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -125,6 +179,25 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--sample-dt", type=float, default=0.01, help="logging period, s")
     p.add_argument("--out", required=True, help="output folder (replaced whole)")
     p.set_defaults(func=cmd_simulate)
+
+    from .solvers import SOLVER_NAMES
+
+    p = sub.add_parser("swingup", help="plan the swing-up by DirectCollocation and replay it")
+    add_model_arguments(p, torque_default=DEFAULT_TORQUE_LIMIT)
+    p.add_argument("--out", required=True, help="output folder (replaced whole)")
+    p.add_argument("--solver", default="auto", choices=SOLVER_NAMES,
+                   help="NLP solver (default auto: snopt, else ipopt, else nlopt)")
+    p.add_argument("--knots", type=int, default=41, help="collocation knots (default 41)")
+    p.add_argument("--duration", type=float, help="fixed duration, s (default 4)")
+    p.add_argument("--min-duration", type=float, help="free duration: lower bound, s")
+    p.add_argument("--max-duration", type=float, help="free duration: upper bound, s")
+    p.add_argument("--duration-weight", type=float, default=0.0,
+                   help="cost per second of duration (free duration only)")
+    p.add_argument("--angle-bound", type=float, help="|q2..qn| bound, rad")
+    p.add_argument("--speed-bound", type=float, help="|v| bound, rad/s")
+    p.add_argument("--no-animation", action="store_true",
+                   help="skip animation.gif/.mp4 and meshcat.html")
+    p.set_defaults(func=cmd_swingup)
     return parser
 
 

@@ -26,3 +26,75 @@ def export_passive(result, out: str | Path) -> Path:
             "wall_time_s": result.wall_time_s,
         })
     return Path(out)
+
+
+def swingup_summary(plan, replay_reports: dict | None = None) -> dict:
+    """The ``result.json`` content for a plan (and its replays, if any)."""
+    p = plan.problem.params
+    summary = {
+        "params": p.to_dict(),
+        "problem": plan.problem.to_dict(),
+        "solver": plan.solver,
+        "seed_solver": plan.seed_solver,
+        "status": plan.status,
+        "success": plan.success,
+        "cost": plan.cost,
+        "cost_units": "N^2 m^2 s (integral of u^T u dt)",
+        "duration_s": plan.duration_s,
+        "knots": plan.knots,
+        "solve_time_s": plan.solve_time_s,
+        "iterations": plan.iterations,
+        "boundary_error": plan.boundary_error,
+        "torque_limit_violation_Nm": plan.torque_violation,
+        "dynamics_error_midpoint": plan.dynamics_error_midpoint,
+        "dynamics_error_max": plan.dynamics_error_max,
+        "stages": [vars(s) for s in plan.stages],
+    }
+    for label, report in (replay_reports or {}).items():
+        key = label.replace(" ", "_")
+        summary[f"replay_{key}"] = report.to_dict()
+        if label == "open loop":
+            summary["replay_final_error"] = report.final_error
+            summary["replay_drift_time_s"] = report.drift_time_s
+    return summary
+
+
+def export_swingup(plan, out: str | Path, *, replays: dict | None = None,
+                   replay_reports: dict | None = None, animation: bool = True,
+                   progress=None) -> Path:
+    """Write a plan's files into ``out`` (replaced whole, or left untouched on error).
+
+    A failed plan writes only ``result.json``. A successful one adds
+    ``trajectory.csv`` (knots), ``trajectory_dense.csv`` (1 ms), the PNG plots
+    ``angles``, ``speeds``, ``torques``, ``energy``, ``frames``, and with
+    ``animation``: ``animation.gif`` (+ ``animation.mp4`` where ffmpeg is found)
+    and ``meshcat.html``.
+    """
+    import numpy as np
+
+    say = progress or (lambda _m: None)
+    p = plan.problem.params
+    header = state_header(p.n_links, p.actuated_joints)
+    with atomic_output_dir(out) as tmp:
+        write_json(tmp / "result.json", swingup_summary(plan, replay_reports))
+        if plan.success:
+            write_csv(tmp / "trajectory.csv", header, [plan.t, plan.x, plan.u])
+            t = np.linspace(0.0, plan.duration_s, int(round(plan.duration_s / 1e-3)) + 1)
+            t = t + plan.t[0]
+            xd = render.sample_trajectory(plan.x_trajectory, t)
+            ud = render.sample_trajectory(plan.u_trajectory, t)
+            write_csv(tmp / "trajectory_dense.csv", header, [t, xd, ud])
+            say("plotting")
+            render.save_swingup_plots(plan, replays or {}, tmp)
+            render.save_frame_strip(p, t, xd, tmp / "frames.png", frames=7)
+            if animation:
+                say("writing animation.gif")
+                render.save_animation(p, t, xd, tmp / "animation.gif",
+                                      title=f"{p.n_links}-link swing-up (plan)")
+                if render.ffmpeg_available():
+                    render.save_animation(p, t, xd, tmp / "animation.mp4")
+                say("writing meshcat.html")
+                ts = np.arange(0.0, plan.duration_s + 1e-9, 1 / 30)
+                render.save_meshcat_html(p, ts, render.sample_trajectory(plan.x_trajectory, ts),
+                                         tmp / "meshcat.html")
+    return Path(out)

@@ -78,3 +78,127 @@ def save_passive_plot(result, path: str | Path) -> Path:
     fig.savefig(path, dpi=100)
     plt.close(fig)
     return Path(path)
+
+
+def _time_grid(t_end: float, dt: float) -> np.ndarray:
+    return np.linspace(0.0, t_end, int(round(t_end / dt)) + 1)
+
+
+def sample_trajectory(traj, t: np.ndarray) -> np.ndarray:
+    """Values of a Drake trajectory at times ``t``, shape (len(t), rows)."""
+    return np.array([traj.value(ti).ravel() for ti in t])
+
+
+def save_swingup_plots(plan, replays: dict, folder: str | Path) -> list[Path]:
+    """angles.png, speeds.png, torques.png, energy.png: the plan against each replay.
+
+    ``replays`` maps a label ("open loop", "closed loop") to a SimulationResult.
+    """
+    from .equations import total_energy
+
+    folder = Path(folder)
+    p = plan.problem.params
+    n = p.n_links
+    t = _time_grid(plan.duration_s, 0.01)
+    xp = sample_trajectory(plan.x_trajectory, t)
+    up = sample_trajectory(plan.u_trajectory, t)
+    panels = {
+        "angles": ([xp[:, i] for i in range(n)], [f"q{i + 1}" for i in range(n)], "angle (rad)",
+                   lambda r: [r.x[:, i] for i in range(n)]),
+        "speeds": ([xp[:, n + i] for i in range(n)], [f"v{i + 1}" for i in range(n)],
+                   "speed (rad/s)", lambda r: [r.x[:, n + i] for i in range(n)]),
+        "torques": ([up[:, k] for k in range(p.n_inputs)], [f"u{j}" for j in p.actuated_joints],
+                    "torque (N*m)", lambda r: [r.u[:, k] for k in range(p.n_inputs)]),
+        "energy": ([np.array([total_energy(p, x) for x in xp])], ["E"], "total energy (J)",
+                   lambda r: [r.energy]),
+    }
+    paths = []
+    styles = {"open loop": "--", "closed loop": ":"}
+    for name, (planned, labels, ylabel, replay_series) in panels.items():
+        fig, ax = plt.subplots(figsize=(8, 4))
+        for k, (series, label) in enumerate(zip(planned, labels, strict=True)):
+            ax.plot(t, series, color=f"C{k}", lw=2, label=f"{label} plan")
+            for rname, result in replays.items():
+                ax.plot(result.t, replay_series(result)[k], styles.get(rname, "-."),
+                        color=f"C{k}", lw=1.2, label=f"{label} {rname}")
+        if name == "torques" and p.torque_limit is not None:
+            for sign in (-1, 1):
+                ax.axhline(sign * p.torque_limit, color="0.5", lw=0.8, ls=":")
+        if name == "angles":
+            ax.axhline(np.pi, color="0.7", lw=0.8, ls=":")
+        ax.axvline(plan.duration_s, color="0.8", lw=0.8)
+        ax.set_xlabel("time (s)")
+        ax.set_ylabel(ylabel)
+        ax.set_title(f"{n}-link swing-up: {name}, plan vs replay")
+        ax.legend(loc="best", fontsize=7, ncol=2)
+        fig.tight_layout()
+        path = folder / f"{name}.png"
+        fig.savefig(path, dpi=100)
+        plt.close(fig)
+        paths.append(path)
+    return paths
+
+
+def save_animation(
+    params: AcrobotParams, t: np.ndarray, x: np.ndarray, path: str | Path, *, fps: int = 25,
+    title: str = "",
+) -> Path:
+    """Animate the motion to ``path``: ``.gif`` (Pillow) or ``.mp4`` (needs ffmpeg)."""
+    from matplotlib import animation
+
+    path = Path(path)
+    frames_t = np.arange(0.0, t[-1] + 1e-9, 1.0 / fps)
+    idx = np.searchsorted(t, frames_t).clip(0, len(t) - 1)
+    fig, ax = plt.subplots(figsize=(4, 4))
+    _setup_axes(ax, params)
+    (line,) = ax.plot([], [], "-o", color="tab:blue", lw=2.5, mfc="navy", ms=6)
+    label = ax.text(0.02, 0.95, "", transform=ax.transAxes, fontsize=9)
+    ax.set_title(title, fontsize=9)
+
+    def draw(k):
+        pts = joint_positions(params, x[idx[k], : params.n_links])
+        line.set_data(pts[:, 0], pts[:, 1])
+        label.set_text(f"t = {frames_t[k]:.2f} s")
+        return line, label
+
+    anim = animation.FuncAnimation(fig, draw, frames=len(frames_t), blit=True)
+    if path.suffix == ".mp4":
+        writer = animation.FFMpegWriter(fps=fps)
+    else:
+        writer = animation.PillowWriter(fps=fps)
+    anim.save(str(path), writer=writer, dpi=72)
+    plt.close(fig)
+    return path
+
+
+def ffmpeg_available() -> bool:
+    """Whether matplotlib can write MP4 here."""
+    from matplotlib import animation
+
+    return animation.FFMpegWriter.isAvailable()
+
+
+def save_meshcat_html(params: AcrobotParams, t: np.ndarray, x: np.ndarray, path: str | Path
+                      ) -> Path:
+    """A self-contained Meshcat recording of the motion (``Meshcat.StaticHtml``)."""
+    from pydrake.geometry import Meshcat, MeshcatVisualizer
+    from pydrake.systems.framework import DiagramBuilder
+
+    from .plant import load_acrobot
+
+    builder = DiagramBuilder()
+    model = load_acrobot(params=params, builder=builder)
+    meshcat = Meshcat()
+    visualizer = MeshcatVisualizer.AddToBuilder(builder, model.scene_graph, meshcat)
+    diagram = builder.Build()
+    context = diagram.CreateDefaultContext()
+    plant_context = model.plant.GetMyMutableContextFromRoot(context)
+    visualizer.StartRecording(set_transforms_while_recording=False)
+    for ti, xi in zip(t, x, strict=True):
+        context.SetTime(float(ti))
+        model.plant.SetPositions(plant_context, xi[: params.n_links])
+        diagram.ForcedPublish(context)
+    visualizer.StopRecording()
+    visualizer.PublishRecording()
+    Path(path).write_text(meshcat.StaticHtml())
+    return Path(path)

@@ -190,3 +190,52 @@ def integrate_rk4(
         k4 = f(tk + h, xk + h * k3)
         x[k + 1] = xk + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
     return x
+
+
+@dataclass(frozen=True)
+class ReplayReport:
+    """How far a replay strays from the plan.
+
+    Attributes:
+        final_error: max |x_replay(T) - x_goal| at the plan's end T (rad, rad/s).
+        final_angle_error: the same over the angles only (rad).
+        drift_time_s: first time the replayed angles leave the planned ones by more
+            than ``threshold`` rad (max over joints), or None if they never do.
+        max_angle_deviation: max over the plan's span of |q_replay - q_plan| (rad).
+        threshold: the drift threshold used (rad).
+    """
+
+    final_error: float
+    final_angle_error: float
+    drift_time_s: float | None
+    max_angle_deviation: float
+    threshold: float
+
+    def to_dict(self) -> dict:
+        return {
+            "final_error": self.final_error,
+            "final_angle_error_rad": self.final_angle_error,
+            "drift_time_s": self.drift_time_s,
+            "max_angle_deviation_rad": self.max_angle_deviation,
+            "drift_threshold_rad": self.threshold,
+        }
+
+
+def compare_to_plan(sim: SimulationResult, x_plan, x_goal, t_end: float,
+                    threshold: float = 0.1) -> ReplayReport:
+    """Compare a replay with the planned state trajectory ``x_plan`` (a Drake trajectory)."""
+    n = sim.params.n_links
+    within = sim.t <= t_end + 1e-9
+    t = sim.t[within]
+    planned = np.array([x_plan.value(ti).ravel()[:n] for ti in t])
+    deviation = np.max(np.abs(sim.x[within, :n] - planned), axis=1)
+    over = np.nonzero(deviation > threshold)[0]
+    k_end = int(np.argmin(np.abs(sim.t - t_end)))
+    err = np.abs(sim.x[k_end] - np.asarray(x_goal))
+    return ReplayReport(
+        final_error=float(np.max(err)),
+        final_angle_error=float(np.max(err[:n])),
+        drift_time_s=float(t[over[0]]) if len(over) else None,
+        max_angle_deviation=float(np.max(deviation)),
+        threshold=threshold,
+    )

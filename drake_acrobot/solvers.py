@@ -1,0 +1,112 @@
+"""The nonlinear-programming solvers that ship free with the ``drake`` wheel.
+
+``snopt``, ``ipopt`` and ``nlopt`` (NLopt's SLSQP), chosen by name, or ``auto``
+for the first available of those in that order. Iteration counts are read from
+IPOPT's own log file; Drake's SNOPT and NLopt interfaces report none, so for them
+``iterations`` is ``None``.
+"""
+
+from __future__ import annotations
+
+import re
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+from pydrake.solvers import (
+    IpoptSolver,
+    MathematicalProgram,
+    MathematicalProgramResult,
+    NloptSolver,
+    SnoptSolver,
+    SolverOptions,
+)
+
+from .errors import SolverUnavailableError
+
+SOLVERS = {"snopt": SnoptSolver, "ipopt": IpoptSolver, "nlopt": NloptSolver}
+SOLVER_NAMES = ("auto", *SOLVERS)
+
+
+def available_solvers() -> list[str]:
+    """Names of the solvers this drake build has and may use (no licence needed)."""
+    return [name for name, cls in SOLVERS.items() if cls().available() and cls().enabled()]
+
+
+def resolve_solver(name: str) -> str:
+    """Map ``auto`` or a name to an available solver name, or raise SolverUnavailableError."""
+    key = str(name).lower()
+    if key not in SOLVER_NAMES:
+        raise SolverUnavailableError(
+            f"unknown solver {name!r}; choose one of {', '.join(SOLVER_NAMES)}"
+        )
+    have = available_solvers()
+    if key == "auto":
+        if not have:
+            raise SolverUnavailableError("no nonlinear solver (snopt, ipopt, nlopt) is available")
+        return have[0]
+    if key not in have:
+        raise SolverUnavailableError(
+            f"solver {key!r} is not available in this drake build; available: "
+            f"{', '.join(have) or 'none'}"
+        )
+    return key
+
+
+@dataclass(frozen=True)
+class SolveOutcome:
+    """What one call of a solver returned."""
+
+    result: MathematicalProgramResult
+    success: bool
+    status: str
+    iterations: int | None
+
+
+def _options(name: str, log: Path, max_iterations: int, tolerance: float) -> SolverOptions:
+    opts = SolverOptions()
+    sid = SOLVERS[name]().solver_id()
+    if name == "snopt":
+        opts.SetOption(sid, "Major iterations limit", max_iterations)
+        opts.SetOption(sid, "Major feasibility tolerance", tolerance)
+        opts.SetOption(sid, "Major optimality tolerance", 1e-5)
+    elif name == "ipopt":
+        opts.SetOption(sid, "output_file", str(log))
+        opts.SetOption(sid, "file_print_level", 3)
+        opts.SetOption(sid, "print_level", 0)
+        opts.SetOption(sid, "max_iter", max_iterations)
+        # IPOPT's quasi-Newton (Drake gives it no Hessian) certifies optimality slowly;
+        # a looser overall tolerance with a tight constraint tolerance keeps plans feasible.
+        opts.SetOption(sid, "tol", 1e-4)
+        opts.SetOption(sid, "constr_viol_tol", tolerance)
+    elif name == "nlopt":
+        opts.SetOption(sid, "max_eval", 50 * max_iterations)
+        opts.SetOption(sid, "constraint_tol", tolerance)
+        opts.SetOption(sid, "xtol_rel", 1e-8)
+    return opts
+
+
+_ITERATION_PATTERNS = {
+    "ipopt": re.compile(r"Number of Iterations\.*:\s*(\d+)"),
+}
+
+
+def _iterations(name: str, log: Path) -> int | None:
+    pattern = _ITERATION_PATTERNS.get(name)
+    if pattern is None or not log.exists():
+        return None
+    found = pattern.findall(log.read_text(errors="replace"))
+    return int(found[-1]) if found else None
+
+
+def solve_program(
+    prog: MathematicalProgram, name: str, *, max_iterations: int = 500, tolerance: float = 1e-8
+) -> SolveOutcome:
+    """Solve ``prog`` from its initial guess with the solver ``name`` (already resolved)."""
+    solver = SOLVERS[name]()
+    with tempfile.TemporaryDirectory(prefix="drake_acrobot_solver_") as tmp:
+        log = Path(tmp) / f"{name}.log"
+        result = solver.Solve(prog, None, _options(name, log, max_iterations, tolerance))
+        iterations = _iterations(name, log)
+    status = result.get_solution_result().name
+    return SolveOutcome(result, bool(result.is_success()), status, iterations)
