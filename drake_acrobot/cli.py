@@ -155,7 +155,8 @@ def cmd_swingup(args) -> int:
     summary = {k: v for k, v in swingup_summary(plan, reports).items() if k != "stages"}
     print(json.dumps({"out": str(out), **{k: summary[k] for k in (
         "success", "solver", "status", "cost", "duration_s", "knots", "solve_time_s",
-        "boundary_error", "dynamics_error_max", "replay_final_error", "replay_drift_time_s")}}))
+        "boundary_error", "dynamics_error_max", "knot_integration_error", "replay_final_error",
+        "replay_drift_time_s")}}))
     return 0
 
 

@@ -48,6 +48,8 @@ def swingup_summary(plan, replay_reports: dict | None = None) -> dict:
         "torque_limit_violation_Nm": plan.torque_violation,
         "dynamics_error_midpoint": plan.dynamics_error_midpoint,
         "dynamics_error_max": plan.dynamics_error_max,
+        "knot_integration_error": plan.knot_integration_error,
+        "knot_integration_error_median": plan.knot_integration_error_median,
         "stages": [vars(s) for s in plan.stages],
     }
     for label, report in (replay_reports or {}).items():

@@ -44,6 +44,7 @@ from . import equations as eq
 from .errors import ProblemError
 from .params import AcrobotParams
 from .plant import load_acrobot
+from .simulate import integrate_rk4
 from .solvers import available_solvers, resolve_solver, solve_program
 
 DEFAULT_DURATION = 4.0  # s
@@ -159,7 +160,10 @@ class SwingUpResult:
     limit (N*m, 0 if within); ``dynamics_error_midpoint`` / ``dynamics_error_max``
     the worst ``|xdot_interp(t) - f(x_interp(t), u(t))|`` at the segment
     midpoints (the collocation points) / at 1/4, 1/2, 3/4 of every segment,
-    with ``f`` the hand-derived dynamics.
+    with ``f`` the hand-derived dynamics (rad/s, rad/s^2). ``knot_integration_error``
+    (and its median over segments) is the worst mismatch, rad or rad/s, when each
+    segment is integrated independently from its first knot to the next
+    (:func:`knot_integration_errors`).
     """
 
     problem: SwingUpProblem
@@ -180,6 +184,8 @@ class SwingUpResult:
     torque_violation: float
     dynamics_error_midpoint: float
     dynamics_error_max: float
+    knot_integration_error: float
+    knot_integration_error_median: float
     stages: tuple[StageReport, ...] = ()
 
     @property
@@ -217,7 +223,7 @@ def _build(problem: SwingUpProblem, knots: int, plant, context):
             b = np.full(n, problem.speed_bound)
             prog.AddBoundingBoxConstraint(-b, b, x[n:])
     u = dircol.input()
-    dircol.AddRunningCost(u.dot(u))
+    dircol.AddRunningCost(sum(ui * ui for ui in u))
     if problem.duration_weight > 0:
         dircol.AddFinalCost(problem.duration_weight * dircol.time()[0])
     return dircol, prog
@@ -265,6 +271,7 @@ class Strategy:
     seed: int = 0
     seed_max_iterations: int = 100
     seed_tolerance: float = 1e-6
+    refine_max_iterations: int = 300
     max_iterations: int = 1000
     tolerance: float = 1e-8
     use_seed: bool = True
@@ -360,7 +367,9 @@ def _seeded(planner: _Planner, name: str, seeder: str, refiner: str, strategy: S
             final = i == len(schedule) - 1
             dircol, out, _ = planner.solve(
                 knots, name if final else refiner, x_traj, u_traj,
-                "final" if final else "refine", strategy.max_iterations, strategy.tolerance,
+                "final" if final else "refine",
+                strategy.max_iterations if final else strategy.refine_max_iterations,
+                strategy.tolerance,
             )
             last = (dircol, out)
             if not out.success:
@@ -384,6 +393,25 @@ def dynamics_residuals(params: AcrobotParams, x_traj, u_traj, t_knots, fractions
     return np.array(worst)
 
 
+def knot_integration_errors(params: AcrobotParams, t, x, u, substeps: int = 20) -> np.ndarray:
+    """Per segment: max |RK4(x_k -> t_k+1) - x_k+1| with first-order-hold torques.
+
+    Integrates the hand-derived f from each knot to the next with ``substeps``
+    RK4 steps, independent of Drake: how well the saved knots obey the dynamics.
+    """
+    errors = np.empty(len(t) - 1)
+    for k in range(len(t) - 1):
+        t0, t1 = t[k], t[k + 1]
+
+        def f(tau, xi, k=k, t0=t0, t1=t1):
+            s = (tau - t0) / (t1 - t0)
+            return eq.dynamics(params, xi, (1 - s) * u[k] + s * u[k + 1])
+
+        xs = integrate_rk4(f, x[k], np.linspace(t0, t1, substeps + 1))
+        errors[k] = np.max(np.abs(xs[-1] - x[k + 1]))
+    return errors
+
+
 def _result(problem, name, seed_solver, dircol, out, wall, stages) -> SwingUpResult:
     res = out.result
     p = problem.params
@@ -400,8 +428,9 @@ def _result(problem, name, seed_solver, dircol, out, wall, stages) -> SwingUpRes
     if finite:
         mid = dynamics_residuals(p, x_traj, u_traj, t, (0.5,))
         every = dynamics_residuals(p, x_traj, u_traj, t, (0.25, 0.5, 0.75))
+        segments = knot_integration_errors(p, t, x, u)
     else:
-        mid = every = np.array([np.inf])
+        mid = every = segments = np.array([np.inf])
     success = out.success and finite
     return SwingUpResult(
         problem=problem, solver=name, seed_solver=seed_solver, success=success,
@@ -410,7 +439,8 @@ def _result(problem, name, seed_solver, dircol, out, wall, stages) -> SwingUpRes
         solve_time_s=wall, iterations=out.iterations, t=t, x=x, u=u, x_trajectory=x_traj,
         u_trajectory=u_traj, boundary_error=float(boundary), torque_violation=violation,
         dynamics_error_midpoint=float(np.max(mid)), dynamics_error_max=float(np.max(every)),
-        stages=stages,
+        knot_integration_error=float(np.max(segments)),
+        knot_integration_error_median=float(np.median(segments)), stages=stages,
     )
 
 

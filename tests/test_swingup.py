@@ -1,0 +1,149 @@
+"""Swing-up planning: small problems on each solver, the strategy, limits, failures."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from drake_acrobot import AcrobotParams, ProblemError, SolverUnavailableError, default_params
+from drake_acrobot import equations as eq
+from drake_acrobot.simulate import integrate_rk4
+from drake_acrobot.solvers import available_solvers, resolve_solver
+from drake_acrobot.swingup import (
+    PLAIN,
+    Strategy,
+    SwingUpProblem,
+    _knot_schedule,
+    plan_swingup,
+    seed_guesses,
+)
+
+# A small problem every solver handles in a few seconds: 2 links, 11 knots, 4 s, |u| <= 10.
+SMALL = SwingUpProblem(default_params(2), knots=11)
+FAST = Strategy(seed_starts=3)
+
+
+@pytest.fixture(scope="module")
+def small_plans():
+    return {name: plan_swingup(SMALL, solver=name, strategy=FAST) for name in available_solvers()}
+
+
+def test_all_three_free_solvers_ship_with_drake():
+    assert set(available_solvers()) == {"snopt", "ipopt", "nlopt"}
+
+
+@pytest.mark.parametrize("name", ["snopt", "ipopt", "nlopt"])
+def test_each_solver_solves_the_small_problem(small_plans, name):
+    plan = small_plans[name]
+    assert plan.success, plan.status
+    assert plan.solver == name and plan.stages[-1].solver == name
+    assert plan.boundary_error < 1e-6
+    assert plan.torque_violation <= 1e-9
+    assert plan.dynamics_error_midpoint < 1e-5
+    assert np.max(np.abs(plan.u)) <= 10.0 + 1e-9
+    assert plan.duration_s == pytest.approx(4.0)
+    assert plan.knots == 11
+
+
+def test_solvers_agree_on_the_cost(small_plans):
+    costs = [plan.cost for plan in small_plans.values()]
+    assert max(costs) / min(costs) - 1 < 0.01, costs
+
+
+def test_knot_integration_error_is_measured_independently(small_plans):
+    # The reported figure equals a direct RK4 of the hand-derived f over each segment.
+    plan = small_plans["snopt"]
+    p = SMALL.params
+    k = int(np.argmax(np.abs(np.diff(plan.x[:, 3]))))  # the fastest segment
+    t = np.linspace(plan.t[k], plan.t[k + 1], 201)
+    u = lambda ti: np.interp(ti, plan.t, plan.u[:, 0])  # noqa: E731 - first-order hold
+    x = integrate_rk4(lambda ti, xi: eq.dynamics(p, xi, [u(ti)]), plan.x[k], t)
+    assert plan.knot_integration_error >= np.max(np.abs(x[-1] - plan.x[k + 1])) - 1e-6
+
+
+@pytest.mark.slow
+def test_knots_satisfy_the_dynamics_better_on_finer_grids():
+    # Hermite-Simpson converges: the independently integrated knots agree better with more knots.
+    coarse = plan_swingup(SwingUpProblem(default_params(2), knots=41), solver="snopt")
+    fine = plan_swingup(SwingUpProblem(default_params(2), knots=81), solver="snopt")
+    assert coarse.success and fine.success
+    assert fine.knot_integration_error < 0.5 * coarse.knot_integration_error
+    assert fine.knot_integration_error_median < 1e-4
+
+
+def test_infeasible_torque_limit_reports_failure():
+    weak = AcrobotParams(masses=(1.0, 1.0), lengths=(1.0, 1.0), torque_limit=0.05)
+    plan = plan_swingup(SwingUpProblem(weak, knots=11), solver="snopt",
+                        strategy=Strategy(seed_starts=2, seed_max_iterations=30,
+                                          max_iterations=50))
+    assert not plan.success
+    assert plan.status != "kSolutionFound"
+
+
+def test_plain_strategy_is_one_solve_from_the_straight_line():
+    plan = plan_swingup(SMALL, solver="snopt", strategy=PLAIN)
+    assert [s.stage for s in plan.stages] == ["plain"]
+
+
+def test_free_duration_stays_in_bounds():
+    problem = SwingUpProblem(default_params(2), knots=11, duration=None, min_duration=3.0,
+                             max_duration=5.0, duration_weight=1.0)
+    plan = plan_swingup(problem, solver="snopt", strategy=FAST)
+    assert plan.success, plan.status
+    assert 3.0 - 1e-6 <= plan.duration_s <= 5.0 + 1e-6
+    assert np.allclose(np.diff(plan.t), plan.t[1] - plan.t[0])
+
+
+def test_speed_and_angle_bounds_hold(small_plans):
+    # Unbounded, the small plan swings the elbow past 2.7 rad; bound it at 2.5 rad, 12 rad/s.
+    assert np.max(np.abs(small_plans["snopt"].x[:, 1])) > 2.5
+    problem = SwingUpProblem(default_params(2), knots=11, angle_bound=2.5, speed_bound=12.0)
+    plan = plan_swingup(problem, solver="snopt", strategy=FAST)
+    assert plan.success, plan.status
+    assert np.max(np.abs(plan.x[:, 1])) <= 2.5 + 1e-6
+    assert np.max(np.abs(plan.x[:, 2:])) <= 12.0 + 1e-6
+    assert plan.cost > small_plans["snopt"].cost  # a bound that bites costs effort
+
+
+@pytest.mark.parametrize(
+    "kwargs, words",
+    [
+        (dict(knots=2), "knots must be an integer >= 3"),
+        (dict(duration=0.0), "duration must be finite and > 0"),
+        (dict(duration=-1.0), "duration must be finite and > 0"),
+        (dict(duration=None, min_duration=5.0, max_duration=3.0), "exceeds max_duration"),
+        (dict(duration=None, min_duration=5.0), "needs both"),
+        (dict(duration=4.0, max_duration=5.0), "not both"),
+        (dict(speed_bound=0.0), "speed_bound"),
+    ],
+)
+def test_bad_problems(kwargs, words):
+    with pytest.raises(ProblemError, match=words):
+        SwingUpProblem(default_params(2), **kwargs)
+
+
+def test_unknown_solver():
+    with pytest.raises(SolverUnavailableError, match="unknown solver 'gurobi'"):
+        resolve_solver("gurobi")
+    with pytest.raises(SolverUnavailableError):
+        plan_swingup(SMALL, solver="knitro")
+    assert resolve_solver("AUTO") == "snopt"
+
+
+def test_knot_schedule():
+    assert _knot_schedule(11, 41) == [11, 21, 41]
+    assert _knot_schedule(11, 81) == [11, 21, 41, 81]
+    assert _knot_schedule(11, 30) == [11, 21, 30]
+    assert _knot_schedule(11, 11) == [11]
+
+
+def test_seed_guesses_are_deterministic_and_start_with_the_straight_line():
+    a = seed_guesses(SMALL, 11, 4)
+    b = seed_guesses(SMALL, 11, 4)
+    assert len(a) == 4
+    for ga, gb in zip(a, b, strict=True):
+        assert np.allclose(ga.value(1.3), gb.value(1.3))
+    assert np.allclose(a[0].value(2.0).ravel()[:2], [np.pi / 2, 0.0])
+    for guess in a:  # every guess joins the boundary angles
+        assert np.allclose(guess.value(0.0).ravel()[:2], 0.0)
+        assert np.allclose(guess.value(4.0).ravel()[:2], [np.pi, 0.0])
