@@ -113,7 +113,7 @@ def problem_from_args(args, params):
         raise AcrobotError("give either --duration or --min-duration/--max-duration, not both")
     return SwingUpProblem(
         params=params, knots=args.knots,
-        duration=None if free else (args.duration or DEFAULT_DURATION),
+        duration=None if free else (DEFAULT_DURATION if args.duration is None else args.duration),
         min_duration=args.min_duration, max_duration=args.max_duration,
         duration_weight=args.duration_weight, angle_bound=args.angle_bound,
         speed_bound=args.speed_bound,

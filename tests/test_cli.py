@@ -60,3 +60,83 @@ def test_bad_input_is_one_line_exit_2(capsys, tmp_path, argv, words):
     assert code == 2
     assert words in err and len(err.strip().splitlines()) == 1, err
     assert not list(tmp_path.iterdir()), "bad input must not leave output behind"
+
+
+@pytest.fixture(scope="module")
+def swingup_dir(tmp_path_factory):
+    out = tmp_path_factory.mktemp("swingup") / "run"
+    code = main(["swingup", "--links", "2", "--knots", "11", "--solver", "snopt",
+                 "--out", str(out)])
+    assert code == 0
+    return out
+
+
+def test_swingup_writes_every_file(swingup_dir):
+    names = {p.name for p in swingup_dir.iterdir()}
+    expected = {"result.json", "trajectory.csv", "trajectory_dense.csv", "angles.png",
+                "speeds.png", "torques.png", "energy.png", "frames.png", "animation.gif",
+                "meshcat.html"}
+    assert expected <= names
+    for png in ("angles", "speeds", "torques", "energy", "frames"):
+        image = imread(swingup_dir / f"{png}.png")
+        assert image.shape[0] > 100 and image.std() > 0.01  # not blank
+    from PIL import Image
+
+    with Image.open(swingup_dir / "animation.gif") as gif:
+        assert gif.n_frames > 50
+    html = (swingup_dir / "meshcat.html").read_text()
+    assert "<html" in html.lower() and len(html) > 10_000
+
+
+def test_swingup_result_json_fields(swingup_dir):
+    result = json.loads((swingup_dir / "result.json").read_text())
+    for key in ("params", "problem", "solver", "status", "success", "cost", "duration_s", "knots",
+                "solve_time_s", "iterations", "boundary_error", "dynamics_error_max",
+                "knot_integration_error", "replay_final_error", "replay_drift_time_s"):
+        assert key in result, key
+    assert result["success"] is True and result["solver"] == "snopt" and result["knots"] == 11
+    assert result["params"]["masses_kg"] == [1.0, 1.0]
+    assert result["params"]["torque_limit_Nm"] == 10.0
+    assert result["boundary_error"] < 1e-6
+
+
+def test_swingup_csvs(swingup_dir):
+    with open(swingup_dir / "trajectory.csv") as f:
+        rows = list(csv.reader(f))
+    assert rows[0] == ["t", "q1", "q2", "v1", "v2", "u2"] and len(rows) == 12
+    last = [float(v) for v in rows[-1]]
+    assert last[0] == pytest.approx(4.0) and last[1] == pytest.approx(3.14159265, abs=1e-6)
+    with open(swingup_dir / "trajectory_dense.csv") as f:
+        dense = list(csv.reader(f))
+    assert len(dense) == 4002 and float(dense[2][0]) == pytest.approx(0.001)
+
+
+def test_swingup_failure_writes_only_the_result(capsys, tmp_path):
+    out = tmp_path / "weak"
+    code, _, err = run(capsys, "swingup", "--knots", "11", "--torque-limit", "0.05",
+                       "--solver", "snopt", "--no-animation", "--out", str(out))
+    assert code == 3
+    assert "swing-up failed" in err.strip().splitlines()[-1]
+    assert [p.name for p in out.iterdir()] == ["result.json"]
+    result = json.loads((out / "result.json").read_text())
+    assert result["success"] is False and result["status"] != "kSolutionFound"
+
+
+@pytest.mark.parametrize(
+    "argv, words",
+    [
+        (["--knots", "2"], "knots must be an integer >= 3"),
+        (["--duration", "0"], "duration must be finite and > 0"),
+        (["--min-duration", "5", "--max-duration", "3"], "exceeds max_duration"),
+        (["--duration", "4", "--min-duration", "3", "--max-duration", "5"], "not both"),
+        (["--solver", "gurobi"], "invalid choice: 'gurobi'"),
+        (["--torque-limit", "-1"], "torque_limit must be finite and > 0"),
+        (["--masses", "1", "0"], "masses[2] must be finite and > 0"),
+        (["--links", "3", "--lengths", "1", "1"], "--lengths needs 3 values"),
+    ],
+)
+def test_swingup_bad_arguments_fail_before_solving(capsys, tmp_path, argv, words):
+    code, _, err = run(capsys, "swingup", *argv, "--out", str(tmp_path / "x"))
+    assert code == 2
+    assert words in err and len(err.strip().splitlines()) == 1, err
+    assert not list(tmp_path.iterdir())
