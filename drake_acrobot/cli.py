@@ -72,8 +72,10 @@ def params_from_args(args) -> AcrobotParams:
     for name, values in (("--masses", masses), ("--lengths", lengths)):
         if len(values) != n:
             raise AcrobotError(f"{name} needs {n} values for --links {n}, got {len(values)}")
+    actuated = getattr(args, "actuated", None)
     return AcrobotParams(masses=tuple(masses), lengths=tuple(lengths), gravity=args.gravity,
-                         torque_limit=args.torque_limit)
+                         torque_limit=args.torque_limit,
+                         actuated_joints=tuple(actuated) if actuated else None)
 
 
 def cmd_verify(args) -> int:
@@ -132,6 +134,8 @@ def cmd_swingup(args) -> int:
     params = params_from_args(args)
     problem = problem_from_args(args, params)
     solver = resolve_solver(args.solver)
+    if not (args.extra_time >= 0 and args.upright_tolerance > 0):
+        raise AcrobotError("--extra-time must be >= 0 and --upright-tolerance > 0")
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise AcrobotError(f"--out {out} exists and is not a folder")
@@ -150,13 +154,50 @@ def cmd_swingup(args) -> int:
     reports = {"open loop": compare_to_plan(replay, plan.x_trajectory, problem.x_goal,
                                             plan.duration_s)}
     replays = {"open loop": replay}
+    if args.track:
+        from .control import design_tracking, simulate_closed_loop, upright_report
+
+        progress("designing TVLQR tracking and LQR balance on the nominal model")
+        tracker = design_tracking(params, plan)
+        progress(f"closed-loop replay for {plan.duration_s + args.extra_time:g} s")
+        closed = simulate_closed_loop(params, tracker, x0=plan.x[0],
+                                      duration=plan.duration_s + args.extra_time)
+        replays["closed loop"] = closed
+        cl = upright_report(closed, params.torque_limit, tolerance=args.upright_tolerance)
+        reports["closed loop"] = cl
+        progress(f"closed loop: final error {cl.final_error:.2e}, settled at "
+                 f"{cl.settle_time_s} s, peak torque {cl.peak_torque:.2f} N*m")
     export_swingup(plan, out, replays=replays, replay_reports=reports,
                    animation=not args.no_animation, progress=progress)
-    summary = {k: v for k, v in swingup_summary(plan, reports).items() if k != "stages"}
-    print(json.dumps({"out": str(out), **{k: summary[k] for k in (
-        "success", "solver", "status", "cost", "duration_s", "knots", "solve_time_s",
-        "boundary_error", "dynamics_error_max", "knot_integration_error", "replay_final_error",
-        "replay_drift_time_s")}}))
+    summary = swingup_summary(plan, reports)
+    keys = ["success", "solver", "status", "cost", "duration_s", "knots", "solve_time_s",
+            "boundary_error", "dynamics_error_max", "knot_integration_error",
+            "replay_final_error", "replay_drift_time_s"]
+    if args.track:
+        keys += ["closed_loop_final_error", "closed_loop_settle_time_s"]
+    print(json.dumps({"out": str(out), **{k: summary[k] for k in keys}}))
+    if args.track and not reports["closed loop"].upright:
+        print("drake-acrobot: the closed loop did not end upright", file=sys.stderr)
+        return EXIT_CHECK_FAILED
+    return 0
+
+
+def cmd_analyze(args) -> int:
+    from .control import analyze_equilibrium
+
+    params = params_from_args(args)
+    results = [analyze_equilibrium(params, name) for name in ("upright", "hanging")]
+    if args.json:
+        print(json.dumps({"params": params.to_dict(),
+                          "equilibria": [r.to_dict() for r in results]}, indent=2))
+    else:
+        for r in results:
+            eig = ", ".join(f"{z.real:+.4f}{z.imag:+.4f}j" for z in r.eigenvalues)
+            print(f"{r.name}: eigenvalues (1/s) {eig}")
+            print(f"  unstable: {len(r.unstable)}; controllability rank {r.rank} of "
+                  f"{r.state_dimension} ({'controllable' if r.controllable else 'NOT'}); "
+                  f"singular values min/max {r.min_over_max:.3e}; "
+                  f"plant vs hand-derived A,B mismatch {r.linearization_mismatch:.1e}")
     return 0
 
 
@@ -181,6 +222,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True, help="output folder (replaced whole)")
     p.set_defaults(func=cmd_simulate)
 
+    p = sub.add_parser("analyze", help="eigenvalues and controllability at the equilibria")
+    add_model_arguments(p, torque_default=None)
+    p.add_argument("--actuated", type=int, nargs="+",
+                   help="actuated joint numbers (default: all but the first)")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_analyze)
+
     from .solvers import SOLVER_NAMES
 
     p = sub.add_parser("swingup", help="plan the swing-up by DirectCollocation and replay it")
@@ -198,6 +246,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--speed-bound", type=float, help="|v| bound, rad/s")
     p.add_argument("--no-animation", action="store_true",
                    help="skip animation.gif/.mp4 and meshcat.html")
+    p.add_argument("--track", action="store_true",
+                   help="also replay in closed loop: TVLQR on the plan, then LQR balance")
+    p.add_argument("--extra-time", type=float, default=5.0,
+                   help="closed-loop run past the plan's end, s (default 5)")
+    p.add_argument("--upright-tolerance", type=float, default=1e-2,
+                   help="|wrapped state error| counted as upright (default 1e-2)")
     p.set_defaults(func=cmd_swingup)
     return parser
 

@@ -58,6 +58,9 @@ def swingup_summary(plan, replay_reports: dict | None = None) -> dict:
         if label == "open loop":
             summary["replay_final_error"] = report.final_error
             summary["replay_drift_time_s"] = report.drift_time_s
+        if label == "closed loop":
+            summary["closed_loop_final_error"] = report.final_error
+            summary["closed_loop_settle_time_s"] = report.settle_time_s
     return summary
 
 

@@ -1,0 +1,106 @@
+"""Swing-up solve time and success: the package's strategy vs plain DirectCollocation vs CasADi.
+
+For each link count, knot count and solver, in one run and interleaved repeat by repeat
+(so that the shared machine's noise hits every method alike):
+
+  (a) ``plan_swingup`` with the package's default strategy;
+  (b) plain ``DirectCollocation`` from a straight-line guess (``Strategy.PLAIN``), iteration-capped;
+  (c) where ``casadi`` is installed (``pip install -e '.[bench]'``), the same Hermite-Simpson
+      transcription in CasADi, solved by IPOPT with an exact Hessian from the straight line.
+
+Prints median wall time, successes and median cost per cell, and the ratios (b)/(a) and (a)/(c)
+of median times. Problem: hanging to upright, fixed 4 s, |u| <= 10 N*m, unit masses and lengths.
+
+    python benchmarks/swingup.py                       # the full matrix (long: tens of minutes)
+    python benchmarks/swingup.py --links 2 --knots 41 --solvers snopt ipopt --repeats 3
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from drake_acrobot import default_params  # noqa: E402
+from drake_acrobot.swingup import PLAIN, SwingUpProblem, plan_swingup  # noqa: E402
+
+try:
+    from casadi_hs import solve_swingup_casadi  # noqa: E402
+except ImportError:  # casadi is an optional bench extra
+    solve_swingup_casadi = None
+
+
+def run_a(problem, solver):
+    plan = plan_swingup(problem, solver=solver)
+    return plan.success, plan.cost, plan.solve_time_s
+
+
+def run_b(problem, solver, max_iterations):
+    from dataclasses import replace
+
+    plan = plan_swingup(problem, solver=solver, strategy=replace(PLAIN,
+                                                                 max_iterations=max_iterations))
+    return plan.success, plan.cost, plan.solve_time_s
+
+
+def run_c(problem):
+    ok, cost, wall, _x, _u = solve_swingup_casadi(problem.params, knots=problem.knots,
+                                                  duration=problem.duration)
+    return ok, cost, wall
+
+
+def summarize(samples):
+    times = [s[2] for s in samples]
+    ok = [s for s in samples if s[0]]
+    cost = statistics.median(s[1] for s in ok) if ok else float("nan")
+    return statistics.median(times), len(ok), len(samples), cost
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--links", type=int, nargs="+", default=[2, 3])
+    parser.add_argument("--knots", type=int, nargs="+", default=[21, 41, 81])
+    parser.add_argument("--solvers", nargs="+", default=["snopt", "ipopt", "nlopt"])
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--plain-max-iterations", type=int, default=500,
+                        help="iteration cap for (b), so a wandering solve ends")
+    parser.add_argument("--skip-plain", action="store_true")
+    args = parser.parse_args(argv)
+    have_c = solve_swingup_casadi is not None
+    print(f"# swing-up benchmark: repeats={args.repeats}, casadi {'yes' if have_c else 'no'}",
+          flush=True)
+    header = (f"{'links':>5} {'knots':>5} {'solver':>6} | {'(a) s':>8} {'ok':>5} {'cost':>8} | "
+              f"{'(b) s':>8} {'ok':>5} {'cost':>8} | {'(c) s':>7} {'ok':>5} {'cost':>8} | "
+              f"{'b/a':>6} {'a/c':>6}")
+    print(header)
+    for n in args.links:
+        for knots in args.knots:
+            problem = SwingUpProblem(default_params(n), knots=knots, duration=4.0)
+            c_samples = []
+            for solver in args.solvers:
+                a, b = [], []
+                for _ in range(args.repeats):
+                    a.append(run_a(problem, solver))
+                    if not args.skip_plain:
+                        b.append(run_b(problem, solver, args.plain_max_iterations))
+                    if have_c and len(c_samples) < args.repeats:
+                        c_samples.append(run_c(problem))
+                ta, oka, na, ca = summarize(a)
+                tb, okb, nb, cb = summarize(b) if b else (float("nan"), 0, 0, float("nan"))
+                tc, okc, nc, cc = summarize(c_samples) if c_samples else (float("nan"), 0, 0,
+                                                                          float("nan"))
+                print(f"{n:>5} {knots:>5} {solver:>6} | {ta:>8.2f} {oka:>2}/{na:<2} {ca:>8.2f} | "
+                      f"{tb:>8.2f} {okb:>2}/{nb:<2} {cb:>8.2f} | {tc:>7.2f} {okc:>2}/{nc:<2} "
+                      f"{cc:>8.2f} | {tb / ta:>6.2f} {ta / tc:>6.1f}", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    start = time.perf_counter()
+    code = main()
+    print(f"# total {time.perf_counter() - start:.0f} s")
+    sys.exit(code)
