@@ -34,7 +34,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 from pydrake.planning import DirectCollocation
@@ -442,8 +442,3 @@ def _result(problem, name, seed_solver, dircol, out, wall, stages) -> SwingUpRes
         knot_integration_error=float(np.max(segments)),
         knot_integration_error_median=float(np.median(segments)), stages=stages,
     )
-
-
-def with_knots(problem: SwingUpProblem, knots: int) -> SwingUpProblem:
-    """The same problem on another grid."""
-    return replace(problem, knots=knots)

@@ -1,4 +1,4 @@
-"""The main demo: the 2-link swing-up (plan, open-loop replay, plots, animation) in --out."""
+"""The main demo: the 2-link swing-up (plan, open- and closed-loop replay, plots, animation)."""
 
 import argparse
 import sys
@@ -8,4 +8,4 @@ from drake_acrobot.cli import main
 parser = argparse.ArgumentParser(description=__doc__)
 parser.add_argument("--out", default="out/swingup_2link", help="output folder")
 args = parser.parse_args()
-sys.exit(main(["swingup", "--links", "2", "--out", args.out]))
+sys.exit(main(["swingup", "--links", "2", "--track", "--out", args.out]))

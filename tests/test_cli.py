@@ -140,3 +140,27 @@ def test_swingup_bad_arguments_fail_before_solving(capsys, tmp_path, argv, words
     assert code == 2
     assert words in err and len(err.strip().splitlines()) == 1, err
     assert not list(tmp_path.iterdir())
+
+
+@pytest.mark.parametrize("n", ["2", "3"])
+def test_analyze_json(capsys, n):
+    code, out, _ = run(capsys, "analyze", "--links", n, "--json")
+    data = json.loads(out)
+    upright, hanging = data["equilibria"]
+    assert code == 0 and upright["equilibrium"] == "upright"
+    assert upright["controllability_rank"] == upright["state_dimension"] == 2 * int(n)
+    assert len(upright["singular_values"]) == 2 * int(n)
+    assert len(upright["unstable_eigenvalues"]) == int(n) and not hanging["unstable_eigenvalues"]
+
+
+def test_swingup_track_lands_and_open_loop_drifts(capsys, tmp_path):
+    out = tmp_path / "track"
+    code, stdout, _ = run(capsys, "swingup", "--knots", "21", "--solver", "snopt", "--track",
+                          "--no-animation", "--out", str(out))
+    summary = json.loads(stdout)
+    assert code == 0
+    assert summary["closed_loop_final_error"] < 1e-2
+    assert summary["closed_loop_settle_time_s"] is not None
+    assert summary["replay_final_error"] > 0.1  # the open-loop replay drifts off
+    result = json.loads((out / "result.json").read_text())
+    assert result["replay_closed_loop"]["peak_torque_Nm"] <= 10.0 + 1e-9
