@@ -125,11 +125,9 @@ def problem_from_args(args, params):
 def cmd_swingup(args) -> int:
     from pathlib import Path
 
-    from .export import export_swingup, swingup_summary
-    from .results import atomic_output_dir, write_json
-    from .simulate import compare_to_plan, replay_open_loop
+    from .export import swingup_summary
+    from .pipeline import run_swingup
     from .solvers import resolve_solver
-    from .swingup import plan_swingup
 
     params = params_from_args(args)
     problem = problem_from_args(args, params)
@@ -141,42 +139,22 @@ def cmd_swingup(args) -> int:
         raise AcrobotError(f"--out {out} exists and is not a folder")
     progress(f"planning the {params.n_links}-link swing-up: {problem.knots} knots, "
              f"solver {solver}")
-    plan = plan_swingup(problem, solver=solver, progress=lambda m: progress(f"  {m}"))
+    run = run_swingup(problem, solver=solver, out=out, track=args.track,
+                      extra_time=args.extra_time, upright_tolerance=args.upright_tolerance,
+                      animation=not args.no_animation, progress=progress)
+    plan = run.plan
     if not plan.success:
-        with atomic_output_dir(out) as tmp:
-            write_json(tmp / "result.json", swingup_summary(plan))
         print(f"drake-acrobot: swing-up failed: {plan.solver} ended with {plan.status} "
               f"(cost {plan.cost:.4g}); wrote {out / 'result.json'}", file=sys.stderr)
         return EXIT_SOLVE_FAILED
-    progress(f"plan found: cost {plan.cost:.4g}, {plan.solve_time_s:.2f} s; replaying open loop")
-    replay = replay_open_loop(params, u_trajectory=plan.u_trajectory, x0=plan.x[0],
-                              duration=plan.duration_s)
-    reports = {"open loop": compare_to_plan(replay, plan.x_trajectory, problem.x_goal,
-                                            plan.duration_s)}
-    replays = {"open loop": replay}
-    if args.track:
-        from .control import design_tracking, simulate_closed_loop, upright_report
-
-        progress("designing TVLQR tracking and LQR balance on the nominal model")
-        tracker = design_tracking(params, plan)
-        progress(f"closed-loop replay for {plan.duration_s + args.extra_time:g} s")
-        closed = simulate_closed_loop(params, tracker, x0=plan.x[0],
-                                      duration=plan.duration_s + args.extra_time)
-        replays["closed loop"] = closed
-        cl = upright_report(closed, params.torque_limit, tolerance=args.upright_tolerance)
-        reports["closed loop"] = cl
-        progress(f"closed loop: final error {cl.final_error:.2e}, settled at "
-                 f"{cl.settle_time_s} s, peak torque {cl.peak_torque:.2f} N*m")
-    export_swingup(plan, out, replays=replays, replay_reports=reports,
-                   animation=not args.no_animation, progress=progress)
-    summary = swingup_summary(plan, reports)
+    summary = swingup_summary(plan, run.reports)
     keys = ["success", "solver", "status", "cost", "duration_s", "knots", "solve_time_s",
             "boundary_error", "dynamics_error_max", "knot_integration_error",
             "replay_final_error", "replay_drift_time_s"]
     if args.track:
         keys += ["closed_loop_final_error", "closed_loop_settle_time_s"]
     print(json.dumps({"out": str(out), **{k: summary[k] for k in keys}}))
-    if args.track and not reports["closed loop"].upright:
+    if run.landed is False:
         print("drake-acrobot: the closed loop did not end upright", file=sys.stderr)
         return EXIT_CHECK_FAILED
     return 0

@@ -277,6 +277,9 @@ class Strategy:
     use_seed: bool = True
 
 
+DEFAULT_STRATEGY = Strategy()
+"""The package's staged strategy with its default settings."""
+
 PLAIN = Strategy(use_seed=False)
 """No strategy: one solve at the requested knots from the straight-line guess."""
 
@@ -320,7 +323,7 @@ def plan_swingup(
     problem: SwingUpProblem,
     *,
     solver: str = "auto",
-    strategy: Strategy = Strategy(),
+    strategy: Strategy = DEFAULT_STRATEGY,
     progress: Callable[[str], None] | None = None,
 ) -> SwingUpResult:
     """Plan the swing-up. Never raises on a failed solve: the result says so.

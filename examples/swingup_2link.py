@@ -1,16 +1,12 @@
-"""Plan the 2-link swing-up in Python, replay it open loop, and export everything."""
+"""The 2-link swing-up from Python: plan, replay open and closed loop, export to a folder."""
 
 from drake_acrobot import default_params
-from drake_acrobot.export import export_swingup
-from drake_acrobot.simulate import compare_to_plan, replay_open_loop
-from drake_acrobot.swingup import SwingUpProblem, plan_swingup
+from drake_acrobot.pipeline import run_swingup
+from drake_acrobot.swingup import SwingUpProblem
 
-problem = SwingUpProblem(default_params(2), knots=41, duration=4.0)
-plan = plan_swingup(problem, solver="auto", progress=print)
-if not plan.success:
-    raise SystemExit(f"swing-up failed: {plan.status}")
-replay = replay_open_loop(problem.params, u_trajectory=plan.u_trajectory, x0=plan.x[0])
-report = compare_to_plan(replay, plan.x_trajectory, problem.x_goal, plan.duration_s)
-print(f"cost {plan.cost:.3f}, open-loop replay drifts 0.1 rad at t = {report.drift_time_s} s")
-print("wrote", export_swingup(plan, "out/swingup_2link_py", replays={"open loop": replay},
-                              replay_reports={"open loop": report}))
+run = run_swingup(SwingUpProblem(default_params(2), knots=41, duration=4.0), track=True,
+                  out="out/swingup_2link_py", progress=print)
+if not run.plan.success:
+    raise SystemExit(f"swing-up failed: {run.plan.status}")
+print(f"cost {run.plan.cost:.3f}; open loop drifts 0.1 rad at "
+      f"t = {run.reports['open loop'].drift_time_s} s; closed loop upright: {run.landed}")
