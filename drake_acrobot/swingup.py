@@ -34,7 +34,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from pydrake.planning import DirectCollocation
@@ -310,6 +310,8 @@ class _Planner:
         start = time.perf_counter()
         out = solve_program(prog, solver, max_iterations=max_iterations, tolerance=tolerance)
         wall = time.perf_counter() - start
+        if out.success and not np.all(np.isfinite(out.result.GetSolution())):
+            out = replace(out, success=False, status=f"{out.status} (non-finite solution)")
         cost = float(out.result.get_optimal_cost())
         report = StageReport(stage, knots, solver, out.success, out.status, cost, wall,
                              out.iterations)
@@ -421,13 +423,16 @@ def _result(problem, name, seed_solver, dircol, out, wall, stages) -> SwingUpRes
     t = dircol.GetSampleTimes(res)
     x = dircol.GetStateSamples(res).T
     u = dircol.GetInputSamples(res).T
-    x_traj = dircol.ReconstructStateTrajectory(res)
-    u_traj = dircol.ReconstructInputTrajectory(res)
+    finite = bool(np.all(np.isfinite(t)) and np.all(np.isfinite(x)) and np.all(np.isfinite(u)))
+    if finite:
+        x_traj = dircol.ReconstructStateTrajectory(res)
+        u_traj = dircol.ReconstructInputTrajectory(res)
+    else:  # e.g. NLopt ending on NaN: the plant refuses to evaluate it; keep the raw samples
+        x_traj = u_traj = PiecewisePolynomial()
     boundary = max(np.max(np.abs(x[0] - problem.x_start)), np.max(np.abs(x[-1] - problem.x_goal)))
     violation = 0.0
     if p.torque_limit is not None:
         violation = float(max(0.0, np.max(np.abs(u)) - p.torque_limit))
-    finite = bool(np.all(np.isfinite(x)) and np.all(np.isfinite(u)))
     if finite:
         mid = dynamics_residuals(p, x_traj, u_traj, t, (0.5,))
         every = dynamics_residuals(p, x_traj, u_traj, t, (0.25, 0.5, 0.75))
@@ -438,7 +443,8 @@ def _result(problem, name, seed_solver, dircol, out, wall, stages) -> SwingUpRes
     return SwingUpResult(
         problem=problem, solver=name, seed_solver=seed_solver, success=success,
         status=out.status if finite else f"{out.status} (non-finite solution)",
-        cost=float(res.get_optimal_cost()), duration_s=float(t[-1] - t[0]),
+        cost=float(res.get_optimal_cost()) if finite else float("nan"),
+        duration_s=float(t[-1] - t[0]),
         solve_time_s=wall, iterations=out.iterations, t=t, x=x, u=u, x_trajectory=x_traj,
         u_trajectory=u_traj, boundary_error=float(boundary), torque_violation=violation,
         dynamics_error_midpoint=float(np.max(mid)), dynamics_error_max=float(np.max(every)),

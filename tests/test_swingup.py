@@ -147,3 +147,20 @@ def test_seed_guesses_are_deterministic_and_start_with_the_straight_line():
     for guess in a:  # every guess joins the boundary angles
         assert np.allclose(guess.value(0.0).ravel()[:2], 0.0)
         assert np.allclose(guess.value(4.0).ravel()[:2], [np.pi, 0.0])
+
+
+def test_a_nan_solution_is_a_failure_not_a_crash(monkeypatch):
+    # NLopt can end on NaN (measured: plain DirectCollocation, 21 knots); the plant then refuses
+    # to reconstruct the trajectories. The result must say "failed", not raise.
+    import drake_acrobot.swingup as swingup
+    from drake_acrobot.solvers import SolveOutcome, solve_program
+
+    def nan_solver(prog, name, **_kwargs):
+        result = solve_program(prog, "snopt", max_iterations=1).result
+        result.set_x_val(np.full(prog.num_vars(), np.nan))
+        return SolveOutcome(result, True, "kSolutionFound", None)
+
+    monkeypatch.setattr(swingup, "solve_program", nan_solver)
+    plan = plan_swingup(SMALL, solver="nlopt", strategy=PLAIN)
+    assert not plan.success and "non-finite" in plan.status
+    assert np.isnan(plan.cost)
