@@ -2,7 +2,7 @@
 
 The plan and the controllers (TVLQR on the plan, then LQR balance) are designed on the nominal
 model; each case simulates a *true* plant whose masses and lengths are off by up to
-``--mismatch`` (uniform, independently per parameter), starting with each angle off by up to
+each ``--mismatch`` level (uniform, independently per parameter), starting with each angle off by up to
 ``--dq`` rad, with Gaussian torque noise of ``--noise`` N*m (held 10 ms). A case "ends upright"
 when the wrapped state error stays below ``--tolerance`` over the last second of the run
 (plan duration + 5 s). Seeded; prints one table row per family of cases.
@@ -44,18 +44,20 @@ def main(argv=None) -> int:
     parser.add_argument("--links", type=int, nargs="+", default=[2])
     parser.add_argument("--knots", type=int, default=41)
     parser.add_argument("--cases", type=int, default=10, help="cases per family")
-    parser.add_argument("--mismatch", type=float, default=0.10)
+    parser.add_argument("--mismatch", type=float, nargs="+", default=[0.02, 0.05, 0.10],
+                        help="model error levels (fractions); the last is used in 'all three'")
     parser.add_argument("--dq", type=float, default=0.05)
     parser.add_argument("--noise", type=float, default=0.1)
     parser.add_argument("--tolerance", type=float, default=0.05)
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args(argv)
+    worst = args.mismatch[-1]
     families = [
         ("nominal", 0.0, 0.0, 0.0),
         (f"x0 off <= {args.dq} rad", 0.0, args.dq, 0.0),
         (f"noise {args.noise} N*m", 0.0, 0.0, args.noise),
-        (f"model off <= {args.mismatch:.0%}", args.mismatch, 0.0, 0.0),
-        ("all three", args.mismatch, args.dq, args.noise),
+        *[(f"model off <= {m:.0%}", m, 0.0, 0.0) for m in args.mismatch],
+        (f"all three ({worst:.0%})", worst, args.dq, args.noise),
     ]
     print(f"{'links':>5} {'family':<22} {'cases':>5} {'open loop':>10} {'closed loop':>12}")
     for n in args.links:
