@@ -1,11 +1,11 @@
 """Open loop vs closed loop when the model is wrong: how often does the swing-up end upright?
 
 The plan and the controllers (TVLQR on the plan, then LQR balance) are designed on the nominal
-model; each case simulates a *true* plant whose masses and lengths are off by up to
-each ``--mismatch`` level (uniform, independently per parameter), starting with each angle off by up to
-``--dq`` rad, with Gaussian torque noise of ``--noise`` N*m (held 10 ms). A case "ends upright"
-when the wrapped state error stays below ``--tolerance`` over the last second of the run
-(plan duration + 5 s). Seeded; prints one table row per family of cases.
+model; each case simulates a *true* plant whose masses and lengths are off by up to each
+``--mismatch`` level (uniform, independently per parameter), starting with each angle off by
+up to ``--dq`` rad, with Gaussian torque noise of ``--noise`` N*m (held 10 ms). A case
+"ends upright" when the wrapped state error stays below ``--tolerance`` over the last second
+of the run (plan duration + 5 s). Seeded; prints one table row per family of cases.
 
     python benchmarks/robustness.py --links 2 --cases 20
 """
