@@ -308,6 +308,7 @@ class _Planner:
         dircol.SetInitialTrajectory(u_guess if u_guess is not None else PiecewisePolynomial(),
                                     x_guess)
         start = time.perf_counter()
+        self._add_heartbeat(prog, f"{stage}: {knots} knots, {solver}", start)
         out = solve_program(prog, solver, max_iterations=max_iterations, tolerance=tolerance)
         wall = time.perf_counter() - start
         if out.success and not np.all(np.isfinite(out.result.GetSolution())):
@@ -319,6 +320,20 @@ class _Planner:
         self.progress(f"{stage}: {knots} knots, {solver}: {out.status}, cost {cost:.4g}, "
                       f"{wall:.2f} s")
         return dircol, out, report
+
+    def _add_heartbeat(self, prog, label: str, start: float, every_s: float = 2.0) -> None:
+        """Report a long solve's progress: evaluations so far, every ``every_s`` seconds."""
+        state = {"calls": 0, "last": start}
+
+        def beat(_z):
+            state["calls"] += 1
+            now = time.perf_counter()
+            if now - state["last"] >= every_s:
+                state["last"] = now
+                self.progress(f"{label}: running, {state['calls']} evaluations, "
+                              f"{now - start:.0f} s")
+
+        prog.AddVisualizationCallback(beat, prog.decision_variables())
 
 
 def plan_swingup(
