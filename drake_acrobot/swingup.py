@@ -17,10 +17,17 @@ The package solves in stages:
    finds the cheapest basins from poor guesses), else by the chosen solver.
    The cheapest feasible seed goes on.
 2. *refine*: the seed's trajectories, resampled, start a solve at
-   ``2 * seed_knots - 1`` knots, and so on while below ``knots``; these are
-   solved by SNOPT when available (the fastest from a warm start here).
-3. *final*: the chosen solver solves the requested problem from the refined
-   trajectories. If any stage fails, the next-best seed is tried.
+   ``2 * seed_knots - 1`` knots, and so on up to ``knots``; these are solved
+   by SNOPT when available (the fastest from a warm start here).
+3. *final*: the chosen solver solves the requested problem on the URDF plant
+   from the refined trajectories. If any stage fails, the next-best seed is tried.
+
+For 2 links, stages 1 and 2 run on the plant's symbolic twin
+(:mod:`drake_acrobot.twin`: the hand-derived equations, verified equal to the
+plant, as a ``SymbolicVectorSystem``), which ``DirectCollocation``
+differentiates about five times faster; for 3 links its expressions grow past
+the plant's cost, so they run on the plant (``Strategy.guess_model``). The
+answer is always the final stage's, solved on the plant.
 
 Because every solver's final solve starts from the same refined guess, the
 solvers land in the same local optimum; the guess itself never depends on the
@@ -46,6 +53,7 @@ from .params import AcrobotParams
 from .plant import load_acrobot
 from .simulate import integrate_rk4
 from .solvers import available_solvers, resolve_solver, solve_program
+from .twin import make_twin
 
 DEFAULT_DURATION = 4.0  # s
 DEFAULT_KNOTS = 41
@@ -142,6 +150,7 @@ class StageReport:
     stage: str
     knots: int
     solver: str
+    model: str  # "plant" (the URDF MultibodyPlant) or "twin" (see drake_acrobot.twin)
     success: bool
     status: str
     cost: float
@@ -193,7 +202,7 @@ class SwingUpResult:
         return len(self.t)
 
 
-def _build(problem: SwingUpProblem, knots: int, plant, context):
+def _build(problem: SwingUpProblem, knots: int, system, context, input_port_index):
     """DirectCollocation with boundary states, limits and cost; returns (dircol, prog)."""
     p = problem.params
     if problem.duration is not None:
@@ -201,8 +210,8 @@ def _build(problem: SwingUpProblem, knots: int, plant, context):
     else:
         dt_min, dt_max = problem.min_duration / (knots - 1), problem.max_duration / (knots - 1)
     dircol = DirectCollocation(
-        plant, context, num_time_samples=knots, minimum_time_step=dt_min,
-        maximum_time_step=dt_max, input_port_index=plant.get_actuation_input_port().get_index(),
+        system, context, num_time_samples=knots, minimum_time_step=dt_min,
+        maximum_time_step=dt_max, input_port_index=input_port_index,
     )
     prog = dircol.prog()
     if problem.duration is None:
@@ -271,10 +280,21 @@ class Strategy:
     seed: int = 0
     seed_max_iterations: int = 100
     seed_tolerance: float = 1e-6
-    refine_max_iterations: int = 300
+    refine_max_iterations: int = 150
     max_iterations: int = 1000
     tolerance: float = 1e-8
     use_seed: bool = True
+    guess_model: str = "auto"  # "twin", "plant", or "auto": the twin for 2 links only
+
+    def model_for(self, n_links: int) -> str:
+        """Where seeds and refinements run. The twin's symbolic 3-link dynamics are larger
+        than the plant's autodiff (measured per collocation constraint: 2 links 0.07 ms on
+        the twin against 0.39 ms on the plant; 3 links 0.86 ms against 0.60 ms)."""
+        if self.guess_model == "auto":
+            return "twin" if n_links == 2 else "plant"
+        if self.guess_model not in ("twin", "plant"):
+            raise ProblemError(f"guess_model must be auto, twin or plant, got {self.guess_model!r}")
+        return self.guess_model
 
 
 DEFAULT_STRATEGY = Strategy()
@@ -298,13 +318,19 @@ class _Planner:
 
     def __init__(self, problem: SwingUpProblem, progress: Callable[[str], None] | None):
         self.problem = problem
-        self.plant = load_acrobot(params=problem.params).plant
-        self.context = self.plant.CreateDefaultContext()
+        plant = load_acrobot(params=problem.params).plant
+        twin = make_twin(problem.params)
+        self.systems = {
+            "plant": (plant, plant.CreateDefaultContext(),
+                      plant.get_actuation_input_port().get_index()),
+            "twin": (twin, twin.CreateDefaultContext(), twin.get_input_port(0).get_index()),
+        }
         self.progress = progress or (lambda _msg: None)
         self.stages: list[StageReport] = []
 
-    def solve(self, knots, solver, x_guess, u_guess, stage, max_iterations, tolerance):
-        dircol, prog = _build(self.problem, knots, self.plant, self.context)
+    def solve(self, knots, solver, x_guess, u_guess, stage, max_iterations, tolerance,
+              model: str = "plant"):
+        dircol, prog = _build(self.problem, knots, *self.systems[model])
         dircol.SetInitialTrajectory(u_guess if u_guess is not None else PiecewisePolynomial(),
                                     x_guess)
         start = time.perf_counter()
@@ -314,11 +340,11 @@ class _Planner:
         if out.success and not np.all(np.isfinite(out.result.GetSolution())):
             out = replace(out, success=False, status=f"{out.status} (non-finite solution)")
         cost = float(out.result.get_optimal_cost())
-        report = StageReport(stage, knots, solver, out.success, out.status, cost, wall,
+        report = StageReport(stage, knots, solver, model, out.success, out.status, cost, wall,
                              out.iterations)
         self.stages.append(report)
-        self.progress(f"{stage}: {knots} knots, {solver}: {out.status}, cost {cost:.4g}, "
-                      f"{wall:.2f} s")
+        self.progress(f"{stage}: {knots} knots, {solver} on the {model}: {out.status}, "
+                      f"cost {cost:.4g}, {wall:.2f} s")
         return dircol, out, report
 
     def _add_heartbeat(self, prog, label: str, start: float, every_s: float = 2.0) -> None:
@@ -368,29 +394,30 @@ def plan_swingup(
 def _seeded(planner: _Planner, name: str, seeder: str, refiner: str, strategy: Strategy):
     """Multi-start at the seed grid, refine (with ``refiner``), final solve with ``name``."""
     problem = planner.problem
+    guess_model = strategy.model_for(problem.params.n_links)
     seed_knots = min(strategy.seed_knots, problem.knots)
     seeds = []
     guesses = seed_guesses(problem, seed_knots, strategy.seed_starts, strategy.seed)
     for j, x_guess in enumerate(guesses):
         dircol, out, report = planner.solve(
             seed_knots, seeder, x_guess, None, f"seed {j + 1}/{len(guesses)}",
-            strategy.seed_max_iterations, strategy.seed_tolerance,
+            strategy.seed_max_iterations, strategy.seed_tolerance, model=guess_model,
         )
         if out.success:
             seeds.append((report.cost, j, dircol.ReconstructStateTrajectory(out.result),
                           dircol.ReconstructInputTrajectory(out.result)))
     seeds.sort(key=lambda s: (s[0], s[1]))
     last = (dircol, out)
-    schedule = _knot_schedule(seed_knots, problem.knots)[1:] or [problem.knots]
+    refine = _knot_schedule(seed_knots, problem.knots)[1:]
+    if guess_model == "plant":
+        refine = refine[:-1]  # the final stage solves that grid on the plant anyway
+    schedule = [(k, refiner, "refine", guess_model, strategy.refine_max_iterations)
+                for k in refine]
+    schedule.append((problem.knots, name, "final", "plant", strategy.max_iterations))
     for _cost, _j, x_traj, u_traj in seeds:
-        for i, knots in enumerate(schedule):
-            final = i == len(schedule) - 1
-            dircol, out, _ = planner.solve(
-                knots, name if final else refiner, x_traj, u_traj,
-                "final" if final else "refine",
-                strategy.max_iterations if final else strategy.refine_max_iterations,
-                strategy.tolerance,
-            )
+        for knots, solver, stage, model, iterations in schedule:
+            dircol, out, _ = planner.solve(knots, solver, x_traj, u_traj, stage, iterations,
+                                           strategy.tolerance, model=model)
             last = (dircol, out)
             if not out.success:
                 break

@@ -80,6 +80,21 @@ def test_infeasible_torque_limit_reports_failure():
     assert plan.status != "kSolutionFound"
 
 
+def test_twin_stages_then_a_final_solve_on_the_plant(small_plans):
+    for plan in small_plans.values():
+        stages = plan.stages
+        assert stages[-1].stage == "final" and stages[-1].model == "plant"
+        assert all(s.model == "twin" for s in stages[:-1])  # 2 links: guesses on the twin
+
+
+def test_guess_model_can_be_the_plant():
+    plan = plan_swingup(SMALL, solver="snopt", strategy=Strategy(seed_starts=3,
+                                                                 guess_model="plant"))
+    assert plan.success and {s.model for s in plan.stages} == {"plant"}
+    with pytest.raises(ProblemError, match="guess_model"):
+        plan_swingup(SMALL, solver="snopt", strategy=Strategy(guess_model="mesh"))
+
+
 def test_plain_strategy_is_one_solve_from_the_straight_line():
     plan = plan_swingup(SMALL, solver="snopt", strategy=PLAIN)
     assert [s.stage for s in plan.stages] == ["plain"]
