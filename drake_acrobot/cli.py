@@ -55,8 +55,10 @@ def _torque_limit(text: str) -> float | None:
 
 
 def add_model_arguments(p: argparse.ArgumentParser, *, torque_default: float | None) -> None:
-    """--links, --masses, --lengths, --gravity, --torque-limit."""
-    p.add_argument("--links", type=_links, default=2, help="number of links, 2 or 3 (default 2)")
+    """--links, --urdf, --masses, --lengths, --gravity, --torque-limit."""
+    p.add_argument("--links", type=_links, help="number of links, 2 or 3 (default 2)")
+    p.add_argument("--urdf", help="read the acrobot from this point-mass URDF instead "
+                                  "(masses, lengths, actuators, effort limit)")
     p.add_argument("--masses", type=float, nargs="+", help="tip masses, kg (default all 1)")
     p.add_argument("--lengths", type=float, nargs="+", help="link lengths, m (default all 1)")
     p.add_argument("--gravity", type=float, default=9.81, help="m/s^2 (default 9.81)")
@@ -66,7 +68,9 @@ def add_model_arguments(p: argparse.ArgumentParser, *, torque_default: float | N
 
 def params_from_args(args) -> AcrobotParams:
     """Build (and so validate) the parameters named on the command line."""
-    n = args.links
+    if getattr(args, "urdf", None):
+        return params_from_urdf_args(args)
+    n = args.links = args.links or 2
     masses = args.masses if args.masses is not None else [1.0] * n
     lengths = args.lengths if args.lengths is not None else [1.0] * n
     for name, values in (("--masses", masses), ("--lengths", lengths)):
@@ -76,6 +80,23 @@ def params_from_args(args) -> AcrobotParams:
     return AcrobotParams(masses=tuple(masses), lengths=tuple(lengths), gravity=args.gravity,
                          torque_limit=args.torque_limit,
                          actuated_joints=tuple(actuated) if actuated else None)
+
+
+def params_from_urdf_args(args) -> AcrobotParams:
+    from dataclasses import replace
+
+    from .plant import load_acrobot, params_from_model
+
+    if args.masses is not None or args.lengths is not None:
+        raise AcrobotError("--urdf gives the masses and lengths; drop --masses/--lengths")
+    params = params_from_model(load_acrobot(urdf_path=args.urdf, gravity=args.gravity),
+                               gravity=args.gravity)
+    if args.links is not None and args.links != params.n_links:
+        raise AcrobotError(f"--links {args.links} but {args.urdf} has {params.n_links} links")
+    args.links = params.n_links
+    if params.torque_limit is None and args.torque_limit is not None:
+        params = replace(params, torque_limit=args.torque_limit)
+    return params
 
 
 def cmd_verify(args) -> int:

@@ -147,3 +147,41 @@ def load_acrobot(
     plant.Finalize()
     n_links, actuated = _check_acrobot(plant)
     return AcrobotModel(plant, scene_graph, n_links, actuated)
+
+
+def params_from_model(model: AcrobotModel, *, gravity: float | None = None,
+                      tolerance: float = 1e-9) -> AcrobotParams:
+    """Read masses, lengths, actuation and effort limit back from a loaded acrobot.
+
+    Each link must be a point mass (zero rotational inertia about its mass) and the next
+    joint must sit at that mass: the point-mass acrobot the equations describe.
+
+    Raises:
+        UrdfError: a link is not a point mass at the tip of its link.
+    """
+    plant = model.plant
+    joints = sorted((plant.get_joint(i) for i in plant.GetJointIndices()
+                     if plant.get_joint(i).num_velocities() == 1),
+                    key=lambda j: j.position_start())
+    masses, lengths = [], []
+    for k, joint in enumerate(joints):
+        body = joint.child_body()
+        com = np.asarray(body.default_com())
+        mass = body.default_mass()
+        about_com = body.default_spatial_inertia().Shift(com).CalcRotationalInertia()
+        if mass <= 0 or np.max(np.abs(about_com.CopyToFullMatrix3())) > tolerance * max(mass, 1):
+            raise UrdfError(f"link {body.name()} is not a point mass (mass {mass} kg, "
+                            "nonzero rotational inertia about its mass)")
+        masses.append(mass)
+        lengths.append(float(np.linalg.norm(com)))
+        if k + 1 < len(joints):
+            X = joints[k + 1].frame_on_parent().GetFixedPoseInBodyFrame()
+            if np.linalg.norm(X.translation() - com) > 1e-9 * max(1.0, lengths[-1]):
+                raise UrdfError(f"the mass of {body.name()} is not at the next joint; "
+                                "a point-mass acrobot carries each mass at its link's tip")
+    limits = {plant.get_joint_actuator(i).effort_limit() for i in plant.GetJointActuatorIndices()}
+    limit = limits.pop() if len(limits) == 1 else None
+    return AcrobotParams(masses=tuple(masses), lengths=tuple(lengths),
+                         gravity=DEFAULT_GRAVITY if gravity is None else gravity,
+                         actuated_joints=model.actuated_joints,
+                         torque_limit=limit if limit is not None and np.isfinite(limit) else None)

@@ -164,3 +164,38 @@ def test_swingup_track_lands_and_open_loop_drifts(capsys, tmp_path):
     assert summary["replay_final_error"] > 0.1  # the open-loop replay drifts off
     result = json.loads((out / "result.json").read_text())
     assert result["replay_closed_loop"]["peak_torque_Nm"] <= 10.0 + 1e-9
+
+
+def test_simulate_from_a_urdf_file(capsys, tmp_path):
+    from drake_acrobot.urdf import shipped_urdf_path
+
+    out = tmp_path / "u"
+    code, stdout, _ = run(capsys, "simulate", "--urdf", str(shipped_urdf_path(3)), "--duration",
+                          "1", "--out", str(out))
+    assert code == 0
+    assert json.loads((out / "result.json").read_text())["params"]["n_links"] == 3
+
+
+@pytest.mark.parametrize(
+    "text, words",
+    [
+        ("<robot name='x'><link name='a'>", "malformed URDF"),
+        ("", "the URDF is empty"),
+    ],
+)
+def test_broken_urdf_is_one_line_exit_2(capsys, tmp_path, text, words):
+    path = tmp_path / "broken.urdf"
+    path.write_text(text)
+    code, _, err = run(capsys, "simulate", "--urdf", str(path), "--out", str(tmp_path / "o"))
+    assert code == 2 and words in err and len(err.strip().splitlines()) == 1, err
+    assert not (tmp_path / "o").exists()
+
+
+def test_urdf_and_masses_conflict(capsys, tmp_path):
+    from drake_acrobot.urdf import shipped_urdf_path
+
+    code, _, err = run(capsys, "simulate", "--urdf", str(shipped_urdf_path(2)), "--masses", "1",
+                       "2", "--out", str(tmp_path / "o"))
+    assert code == 2 and "drop --masses" in err
+    code, _, err = run(capsys, "analyze", "--urdf", str(shipped_urdf_path(2)), "--links", "3")
+    assert code == 2 and "has 2 links" in err

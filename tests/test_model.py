@@ -120,3 +120,21 @@ def test_missing_urdf_file(tmp_path):
 def test_one_source_only():
     with pytest.raises(UrdfError, match="exactly one"):
         load_acrobot(params=default_params(2), urdf_text=GOOD)
+
+
+def test_params_read_back_from_a_urdf():
+    from drake_acrobot.plant import params_from_model
+
+    p = AcrobotParams(masses=(1.2, 0.8, 2.0), lengths=(0.5, 1.5, 0.7), torque_limit=7.0)
+    back = params_from_model(load_acrobot(urdf_text=acrobot_urdf(p)))
+    assert np.allclose(back.masses, p.masses) and np.allclose(back.lengths, p.lengths)
+    assert back.actuated_joints == (2, 3) and back.torque_limit == 7.0
+
+
+def test_params_from_a_urdf_that_is_not_point_mass():
+    from drake_acrobot.plant import params_from_model
+
+    moved = GOOD.replace('<origin xyz="0 0 -1.0" rpy="0 0 0"/>\n      <mass', '<origin xyz="0 0 '
+                         '-0.5" rpy="0 0 0"/>\n      <mass', 1)
+    with pytest.raises(UrdfError, match="not at the next joint"):
+        params_from_model(load_acrobot(urdf_text=moved))
