@@ -1,7 +1,8 @@
 """The ``drake-acrobot`` command-line tool.
 
-Exit codes: 0 success; 1 a check failed (``verify`` found a term off);
-2 bad input (one line on stderr naming the problem); 3 a solve failed.
+Exit codes: 0 success; 1 a check failed (``verify`` found a term off, or
+``swingup --track`` did not end upright); 2 bad input (one line on stderr naming
+the problem, before any work); 3 a solve failed (``result.json`` says so).
 Progress goes to stderr, results to stdout and the output folder.
 """
 
