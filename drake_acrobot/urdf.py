@@ -120,6 +120,7 @@ def shipped_urdf_path(n_links: int) -> Path:
     """Path of ``urdf/acrobot_{n}link.urdf`` in the source tree.
 
     The shipped files are ``acrobot_urdf(default_params(n_links))``; a test keeps them
-    equal. The package itself never needs them: it generates the URDF from parameters.
+    equal (regenerate with ``write_urdf(default_params(n), shipped_urdf_path(n))``). The
+    package itself never needs them: it generates the URDF from parameters.
     """
     return Path(__file__).resolve().parent.parent / "urdf" / f"acrobot_{n_links}link.urdf"

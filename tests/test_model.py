@@ -138,3 +138,12 @@ def test_params_from_a_urdf_that_is_not_point_mass():
                          '-0.5" rpy="0 0 0"/>\n      <mass', 1)
     with pytest.raises(UrdfError, match="not at the next joint"):
         params_from_model(load_acrobot(urdf_text=moved))
+
+
+def test_write_urdf_round_trips(tmp_path):
+    from drake_acrobot.urdf import write_urdf
+
+    p = AcrobotParams(masses=(2.0, 1.0), lengths=(0.5, 0.25))
+    path = write_urdf(p, tmp_path / "a.urdf")
+    assert path.read_text() == acrobot_urdf(p)
+    assert load_acrobot(urdf_path=path).n_links == 2
