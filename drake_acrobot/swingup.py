@@ -278,13 +278,20 @@ class Strategy:
     seed_knots: int = 11
     seed_starts: int = 6
     seed: int = 0
-    seed_max_iterations: int = 100
+    seed_max_iterations: int | None = None  # None: 60 for 2 links, 100 for 3 (see below)
     seed_tolerance: float = 1e-6
     refine_max_iterations: int = 150
     max_iterations: int = 1000
     tolerance: float = 1e-8
     use_seed: bool = True
     guess_model: str = "auto"  # "twin", "plant", or "auto": the twin for 2 links only
+
+    def seed_iterations_for(self, n_links: int) -> int:
+        """IPOPT's cap per seed. Measured on the default problems: feasible 2-link seeds
+        converge in at most 55 iterations, 3-link ones in up to 87; the cap ends the others."""
+        if self.seed_max_iterations is not None:
+            return self.seed_max_iterations
+        return 60 if n_links == 2 else 100
 
     def model_for(self, n_links: int) -> str:
         """Where seeds and refinements run. The twin's symbolic 3-link dynamics are larger
@@ -401,7 +408,8 @@ def _seeded(planner: _Planner, name: str, seeder: str, refiner: str, strategy: S
     for j, x_guess in enumerate(guesses):
         dircol, out, report = planner.solve(
             seed_knots, seeder, x_guess, None, f"seed {j + 1}/{len(guesses)}",
-            strategy.seed_max_iterations, strategy.seed_tolerance, model=guess_model,
+            strategy.seed_iterations_for(problem.params.n_links), strategy.seed_tolerance,
+            model=guess_model,
         )
         if out.success:
             seeds.append((report.cost, j, dircol.ReconstructStateTrajectory(out.result),
