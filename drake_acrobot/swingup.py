@@ -280,7 +280,7 @@ class Strategy:
     seed: int = 0
     seed_max_iterations: int | None = None  # None: 60 for 2 links, 100 for 3 (see below)
     seed_tolerance: float = 1e-6
-    refine_max_iterations: int = 150
+    refine_max_iterations: int = 100
     max_iterations: int = 1000
     tolerance: float = 1e-8
     use_seed: bool = True
