@@ -99,14 +99,32 @@ def _iterations(name: str, log: Path) -> int | None:
     return int(found[-1]) if found else None
 
 
+SNOPT_CANNOT_IMPROVE = 41  # SNOPT's INFO 41: "current point cannot be improved"
+ACCEPT_TOLERANCE = 1e-6  # constraint tolerance for accepting SNOPT's INFO 41
+
+
 def solve_program(
     prog: MathematicalProgram, name: str, *, max_iterations: int = 500, tolerance: float = 1e-8
 ) -> SolveOutcome:
-    """Solve ``prog`` from its initial guess with the solver ``name`` (already resolved)."""
+    """Solve ``prog`` from its initial guess with the solver ``name`` (already resolved).
+
+    SNOPT ends with INFO 41 ("current point cannot be improved") when started at a point
+    that is already optimal to within its precision, as the strategy's final stage can be.
+    Such a result counts as a success only if every constraint of ``prog`` holds there to
+    ``ACCEPT_TOLERANCE``; its status says so.
+    """
     solver = SOLVERS[name]()
     with tempfile.TemporaryDirectory(prefix="drake_acrobot_solver_") as tmp:
         log = Path(tmp) / f"{name}.log"
         result = solver.Solve(prog, None, _options(name, log, max_iterations, tolerance))
         iterations = _iterations(name, log)
     status = result.get_solution_result().name
-    return SolveOutcome(result, bool(result.is_success()), status, iterations)
+    success = bool(result.is_success())
+    if (name == "snopt" and not success
+            and result.get_solver_details().info == SNOPT_CANNOT_IMPROVE
+            and prog.CheckSatisfied(prog.GetAllConstraints(), result.GetSolution(),
+                                    ACCEPT_TOLERANCE)):
+        success = True
+        status = (f"{status} (SNOPT INFO 41: current point cannot be improved; every "
+                  f"constraint holds to {ACCEPT_TOLERANCE:g}: accepted)")
+    return SolveOutcome(result, success, status, iterations)

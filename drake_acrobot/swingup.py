@@ -231,11 +231,28 @@ def _build(problem: SwingUpProblem, knots: int, system, context, input_port_inde
         if problem.speed_bound is not None:
             b = np.full(n, problem.speed_bound)
             prog.AddBoundingBoxConstraint(-b, b, x[n:])
-    u = dircol.input()
-    dircol.AddRunningCost(sum(ui * ui for ui in u))
+    _add_effort_cost(problem, dircol, prog, knots)
     if problem.duration_weight > 0:
         dircol.AddFinalCost(problem.duration_weight * dircol.time()[0])
     return dircol, prog
+
+
+def _add_effort_cost(problem: SwingUpProblem, dircol, prog, knots: int) -> None:
+    """integral u^T u dt by the trapezoid rule, as ``DirectCollocation.AddRunningCost`` does.
+
+    With a fixed duration the time steps are constants, so the cost is a plain quadratic in
+    the inputs (exact gradients, no symbolic evaluation); a free duration keeps Drake's
+    symbolic running cost, which multiplies by the time-step variables.
+    """
+    if problem.duration is None:
+        u = dircol.input()
+        dircol.AddRunningCost(sum(ui * ui for ui in u))
+        return
+    h = problem.duration / (knots - 1)
+    nu = problem.params.n_inputs
+    for k in range(knots):
+        w = h / 2 if k in (0, knots - 1) else h
+        prog.AddQuadraticCost(2 * w * np.eye(nu), np.zeros(nu), dircol.input(k), is_convex=True)
 
 
 def seed_guesses(problem: SwingUpProblem, knots: int, starts: int, seed: int = 0):
@@ -419,6 +436,10 @@ def _seeded(planner: _Planner, name: str, seeder: str, refiner: str, strategy: S
     refine = _knot_schedule(seed_knots, problem.knots)[1:]
     if guess_model == "plant":
         refine = refine[:-1]  # the final stage solves that grid on the plant anyway
+    elif not refine:
+        # Polish the coarse seed on the twin at the final grid first: from a seed converged
+        # only to the seed tolerance, SNOPT on the plant can stall (INFO 41).
+        refine = [problem.knots]
     schedule = [(k, refiner, "refine", guess_model, strategy.refine_max_iterations)
                 for k in refine]
     schedule.append((problem.knots, name, "final", "plant", strategy.max_iterations))
