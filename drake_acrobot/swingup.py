@@ -202,7 +202,8 @@ class SwingUpResult:
         return len(self.t)
 
 
-def _build(problem: SwingUpProblem, knots: int, system, context, input_port_index):
+def _build(problem: SwingUpProblem, knots: int, system, context, input_port_index,
+           quadratic_cost: bool = True):
     """DirectCollocation with boundary states, limits and cost; returns (dircol, prog)."""
     p = problem.params
     if problem.duration is not None:
@@ -231,20 +232,21 @@ def _build(problem: SwingUpProblem, knots: int, system, context, input_port_inde
         if problem.speed_bound is not None:
             b = np.full(n, problem.speed_bound)
             prog.AddBoundingBoxConstraint(-b, b, x[n:])
-    _add_effort_cost(problem, dircol, prog, knots)
+    _add_effort_cost(problem, dircol, prog, knots, quadratic_cost)
     if problem.duration_weight > 0:
         dircol.AddFinalCost(problem.duration_weight * dircol.time()[0])
     return dircol, prog
 
 
-def _add_effort_cost(problem: SwingUpProblem, dircol, prog, knots: int) -> None:
+def _add_effort_cost(problem: SwingUpProblem, dircol, prog, knots: int, quadratic: bool) -> None:
     """integral u^T u dt by the trapezoid rule, as ``DirectCollocation.AddRunningCost`` does.
 
     With a fixed duration the time steps are constants, so the cost is a plain quadratic in
     the inputs (exact gradients, no symbolic evaluation); a free duration keeps Drake's
-    symbolic running cost, which multiplies by the time-step variables.
+    symbolic running cost, which multiplies by the time-step variables (as does
+    ``quadratic=False``, the stock formulation).
     """
-    if problem.duration is None:
+    if problem.duration is None or not quadratic:
         u = dircol.input()
         dircol.AddRunningCost(sum(ui * ui for ui in u))
         return
@@ -301,6 +303,7 @@ class Strategy:
     max_iterations: int = 1000
     tolerance: float = 1e-8
     use_seed: bool = True
+    quadratic_cost: bool = True  # fixed duration: the effort cost as plain quadratics
     guess_model: str = "auto"  # "twin", "plant", or "auto": the twin for 2 links only
 
     def seed_iterations_for(self, n_links: int) -> int:
@@ -324,8 +327,9 @@ class Strategy:
 DEFAULT_STRATEGY = Strategy()
 """The package's staged strategy with its default settings."""
 
-PLAIN = Strategy(use_seed=False)
-"""No strategy: one solve at the requested knots from the straight-line guess."""
+PLAIN = Strategy(use_seed=False, quadratic_cost=False)
+"""No strategy: stock ``DirectCollocation`` (its own ``AddRunningCost``), one solve at the
+requested knots from the straight-line guess."""
 
 
 def _knot_schedule(seed_knots: int, knots: int) -> list[int]:
@@ -353,8 +357,8 @@ class _Planner:
         self.stages: list[StageReport] = []
 
     def solve(self, knots, solver, x_guess, u_guess, stage, max_iterations, tolerance,
-              model: str = "plant"):
-        dircol, prog = _build(self.problem, knots, *self.systems[model])
+              model: str = "plant", quadratic_cost: bool = True):
+        dircol, prog = _build(self.problem, knots, *self.systems[model], quadratic_cost)
         dircol.SetInitialTrajectory(u_guess if u_guess is not None else PiecewisePolynomial(),
                                     x_guess)
         start = time.perf_counter()
@@ -404,7 +408,8 @@ def plan_swingup(
     if not strategy.use_seed:
         x_line = seed_guesses(problem, problem.knots, 1)[0]
         dircol, out, _ = planner.solve(problem.knots, name, x_line, None, "plain",
-                                       strategy.max_iterations, strategy.tolerance)
+                                       strategy.max_iterations, strategy.tolerance,
+                                       quadratic_cost=strategy.quadratic_cost)
         seed_solver = name
     else:
         have = available_solvers()
@@ -426,7 +431,7 @@ def _seeded(planner: _Planner, name: str, seeder: str, refiner: str, strategy: S
         dircol, out, report = planner.solve(
             seed_knots, seeder, x_guess, None, f"seed {j + 1}/{len(guesses)}",
             strategy.seed_iterations_for(problem.params.n_links), strategy.seed_tolerance,
-            model=guess_model,
+            model=guess_model, quadratic_cost=strategy.quadratic_cost,
         )
         if out.success:
             seeds.append((report.cost, j, dircol.ReconstructStateTrajectory(out.result),
@@ -446,7 +451,8 @@ def _seeded(planner: _Planner, name: str, seeder: str, refiner: str, strategy: S
     for _cost, _j, x_traj, u_traj in seeds:
         for knots, solver, stage, model, iterations in schedule:
             dircol, out, _ = planner.solve(knots, solver, x_traj, u_traj, stage, iterations,
-                                           strategy.tolerance, model=model)
+                                           strategy.tolerance, model=model,
+                                           quadratic_cost=strategy.quadratic_cost)
             last = (dircol, out)
             if not out.success:
                 break

@@ -179,3 +179,26 @@ def test_a_nan_solution_is_a_failure_not_a_crash(monkeypatch):
     plan = plan_swingup(SMALL, solver="nlopt", strategy=PLAIN)
     assert not plan.success and "non-finite" in plan.status
     assert np.isnan(plan.cost)
+
+
+def test_quadratic_effort_cost_equals_the_stock_running_cost():
+    # Same trapezoid integral of u^T u: Drake's symbolic AddRunningCost vs our quadratics.
+    from drake_acrobot.plant import load_acrobot
+    from drake_acrobot.swingup import _build
+
+    plant = load_acrobot(params=SMALL.params).plant
+    args = (SMALL, 11, plant, plant.CreateDefaultContext(),
+            plant.get_actuation_input_port().get_index())
+    _, stock = _build(*args, quadratic_cost=False)
+    _, quad = _build(*args, quadratic_cost=True)
+    assert not stock.quadratic_costs() and len(quad.quadratic_costs()) == 11
+    rng = np.random.default_rng(5)
+    z = rng.normal(size=stock.num_vars())
+    z[[stock.FindDecisionVariableIndex(v) for v in stock.decision_variables()
+       if v.get_name().startswith("h")]] = 0.4  # the fixed time steps
+    names = [v.get_name() for v in stock.decision_variables()]
+    assert names == [v.get_name() for v in quad.decision_variables()]
+    total = lambda prog: sum(b.evaluator().Eval(z[[prog.FindDecisionVariableIndex(v)  # noqa: E731
+                                                   for v in b.variables()]])[0]
+                             for b in prog.GetAllCosts())
+    assert total(quad) == pytest.approx(total(stock), rel=1e-12)
