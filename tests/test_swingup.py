@@ -61,7 +61,6 @@ def test_knot_integration_error_is_measured_independently(small_plans):
     assert plan.knot_integration_error >= np.max(np.abs(x[-1] - plan.x[k + 1])) - 1e-6
 
 
-@pytest.mark.slow
 def test_knots_satisfy_the_dynamics_better_on_finer_grids():
     # Hermite-Simpson converges: the independently integrated knots agree better with more knots.
     coarse = plan_swingup(SwingUpProblem(default_params(2), knots=41), solver="snopt")
