@@ -19,13 +19,13 @@ import numpy as np
 
 from drake_acrobot import AcrobotParams, default_params
 from drake_acrobot.control import design_tracking, simulate_closed_loop, wrap_state_error
+from drake_acrobot.params import upright_state
 from drake_acrobot.swingup import SwingUpProblem, plan_swingup
 
 
 def ends_upright(sim, t_end: float, tolerance: float) -> bool:
     n = sim.params.n_links
-    x_up = np.zeros(2 * n)
-    x_up[0] = np.pi
+    x_up = upright_state(sim.params)
     last = sim.t >= t_end - 1.0
     err = [np.max(np.abs(wrap_state_error(x, x_up, n))) for x in sim.x[last]]
     return bool(np.max(err) < tolerance)

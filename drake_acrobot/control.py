@@ -26,20 +26,8 @@ from pydrake.systems.primitives import Linearize
 
 from . import equations as eq
 from .errors import ProblemError
-from .params import AcrobotParams
+from .params import AcrobotParams, hanging_state, upright_state
 from .plant import load_acrobot
-
-
-def upright_state(params: AcrobotParams) -> np.ndarray:
-    """q1 = pi, other angles 0, v = 0."""
-    x = np.zeros(params.n_states)
-    x[0] = np.pi
-    return x
-
-
-def hanging_state(params: AcrobotParams) -> np.ndarray:
-    """x = 0."""
-    return np.zeros(params.n_states)
 
 
 def wrap_state_error(x, x_ref, n_links: int) -> np.ndarray:
@@ -177,21 +165,23 @@ def saturate(u: np.ndarray, limit: float | None) -> np.ndarray:
 
 def design_balance(params: AcrobotParams, Q=None, R=None) -> BalanceController:
     """LQR about the upright with ``Q``, ``R`` (defaults: :func:`default_Q`, :func:`default_R`)."""
-    Q = default_Q(params) if Q is None else np.asarray(Q, dtype=float)
-    R = default_R(params) if R is None else np.asarray(R, dtype=float)
-    _check_weights(params, Q, R)
+    Q, R = _weights(params, Q, R)
     x_up = upright_state(params)
     A, B = linearize_plant(params, x_up)
     K, S = LinearQuadraticRegulator(A, B, Q, R)
     return BalanceController(params, K, S, x_up)
 
 
-def _check_weights(params: AcrobotParams, Q: np.ndarray, R: np.ndarray) -> None:
+def _weights(params: AcrobotParams, Q, R) -> tuple[np.ndarray, np.ndarray]:
+    """``Q``, ``R`` as float arrays (the defaults where None), checked."""
+    Q = default_Q(params) if Q is None else np.asarray(Q, dtype=float)
+    R = default_R(params) if R is None else np.asarray(R, dtype=float)
     nx, nu = params.n_states, params.n_inputs
     if Q.shape != (nx, nx) or np.any(np.linalg.eigvalsh((Q + Q.T) / 2) < -1e-12):
         raise ProblemError(f"Q must be a symmetric positive semidefinite {nx}x{nx} matrix")
     if R.shape != (nu, nu) or np.any(np.linalg.eigvalsh((R + R.T) / 2) <= 0):
         raise ProblemError(f"R must be a symmetric positive definite {nu}x{nu} matrix")
+    return Q, R
 
 
 @dataclass(frozen=True)
@@ -219,9 +209,7 @@ def design_tracking(params: AcrobotParams, plan, balance: BalanceController | No
                     Q=None, R=None) -> TrackingController:
     """TVLQR (``FiniteHorizonLinearQuadraticRegulator``) about ``plan``'s x and u."""
     balance = balance or design_balance(params)
-    Q = default_Q(params) if Q is None else np.asarray(Q, dtype=float)
-    R = default_R(params) if R is None else np.asarray(R, dtype=float)
-    _check_weights(params, Q, R)
+    Q, R = _weights(params, Q, R)
     plant = load_acrobot(params=params).plant
     context = plant.CreateDefaultContext()
     options = FiniteHorizonLinearQuadraticRegulatorOptions()

@@ -19,6 +19,8 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
+import numpy as np
+
 from .errors import ParameterError
 
 SUPPORTED_LINK_COUNTS = (2, 3)
@@ -177,3 +179,16 @@ def default_params(n_links: int = 2, *, torque_limit: float | None = DEFAULT_TOR
     return AcrobotParams(
         masses=(1.0,) * n_links, lengths=(1.0,) * n_links, torque_limit=torque_limit
     )
+
+
+
+def hanging_state(params: AcrobotParams) -> np.ndarray:
+    """x = 0: hanging straight down at rest."""
+    return np.zeros(params.n_states)
+
+
+def upright_state(params: AcrobotParams) -> np.ndarray:
+    """q1 = pi, the other angles 0, v = 0: upright at rest (the swing-up's goal)."""
+    x = hanging_state(params)
+    x[0] = np.pi
+    return x

@@ -49,7 +49,7 @@ from pydrake.trajectories import PiecewisePolynomial
 
 from . import equations as eq
 from .errors import ProblemError
-from .params import AcrobotParams
+from .params import AcrobotParams, hanging_state, upright_state
 from .plant import load_acrobot
 from .simulate import integrate_rk4
 from .solvers import available_solvers, resolve_solver, solve_program
@@ -108,14 +108,12 @@ class SwingUpProblem:
     @property
     def x_start(self) -> np.ndarray:
         """Hanging at rest: x = 0."""
-        return np.zeros(self.params.n_states)
+        return hanging_state(self.params)
 
     @property
     def x_goal(self) -> np.ndarray:
         """Upright at rest: q1 = pi, other angles 0, v = 0."""
-        x = np.zeros(self.params.n_states)
-        x[0] = np.pi
-        return x
+        return upright_state(self.params)
 
     @property
     def nominal_duration(self) -> float:
@@ -344,8 +342,10 @@ def _knot_schedule(seed_knots: int, knots: int) -> list[int]:
 class _Planner:
     """Holds the plant for one planning call (no state survives the call)."""
 
-    def __init__(self, problem: SwingUpProblem, progress: Callable[[str], None] | None):
+    def __init__(self, problem: SwingUpProblem, strategy: Strategy,
+                 progress: Callable[[str], None] | None):
         self.problem = problem
+        self.quadratic_cost = strategy.quadratic_cost
         plant = load_acrobot(params=problem.params).plant
         twin = make_twin(problem.params)
         self.systems = {
@@ -353,16 +353,21 @@ class _Planner:
                       plant.get_actuation_input_port().get_index()),
             "twin": (twin, twin.CreateDefaultContext(), twin.get_input_port(0).get_index()),
         }
-        self.progress = progress or (lambda _msg: None)
+        self.progress = progress
         self.stages: list[StageReport] = []
 
+    def say(self, message: str) -> None:
+        if self.progress is not None:
+            self.progress(message)
+
     def solve(self, knots, solver, x_guess, u_guess, stage, max_iterations, tolerance,
-              model: str = "plant", quadratic_cost: bool = True):
-        dircol, prog = _build(self.problem, knots, *self.systems[model], quadratic_cost)
+              model: str = "plant"):
+        dircol, prog = _build(self.problem, knots, *self.systems[model], self.quadratic_cost)
         dircol.SetInitialTrajectory(u_guess if u_guess is not None else PiecewisePolynomial(),
                                     x_guess)
         start = time.perf_counter()
-        self._add_heartbeat(prog, f"{stage}: {knots} knots, {solver}", start)
+        if self.progress is not None:  # a Python call per evaluation: only when someone listens
+            self._add_heartbeat(prog, f"{stage}: {knots} knots, {solver}", start)
         out = solve_program(prog, solver, max_iterations=max_iterations, tolerance=tolerance)
         wall = time.perf_counter() - start
         if out.success and not np.all(np.isfinite(out.result.GetSolution())):
@@ -371,8 +376,8 @@ class _Planner:
         report = StageReport(stage, knots, solver, model, out.success, out.status, cost, wall,
                              out.iterations)
         self.stages.append(report)
-        self.progress(f"{stage}: {knots} knots, {solver} on the {model}: {out.status}, "
-                      f"cost {cost:.4g}, {wall:.2f} s")
+        self.say(f"{stage}: {knots} knots, {solver} on the {model}: {out.status}, "
+                 f"cost {cost:.4g}, {wall:.2f} s")
         return dircol, out, report
 
     def _add_heartbeat(self, prog, label: str, start: float, every_s: float = 2.0) -> None:
@@ -384,8 +389,7 @@ class _Planner:
             now = time.perf_counter()
             if now - state["last"] >= every_s:
                 state["last"] = now
-                self.progress(f"{label}: running, {state['calls']} evaluations, "
-                              f"{now - start:.0f} s")
+                self.say(f"{label}: running, {state['calls']} evaluations, {now - start:.0f} s")
 
         prog.AddVisualizationCallback(beat, prog.decision_variables())
 
@@ -403,13 +407,12 @@ def plan_swingup(
         SolverUnavailableError: ``solver`` is unknown or not available.
     """
     name = resolve_solver(solver)
-    planner = _Planner(problem, progress)
+    planner = _Planner(problem, strategy, progress)
     start = time.perf_counter()
     if not strategy.use_seed:
         x_line = seed_guesses(problem, problem.knots, 1)[0]
         dircol, out, _ = planner.solve(problem.knots, name, x_line, None, "plain",
-                                       strategy.max_iterations, strategy.tolerance,
-                                       quadratic_cost=strategy.quadratic_cost)
+                                       strategy.max_iterations, strategy.tolerance)
         seed_solver = name
     else:
         have = available_solvers()
@@ -431,7 +434,7 @@ def _seeded(planner: _Planner, name: str, seeder: str, refiner: str, strategy: S
         dircol, out, report = planner.solve(
             seed_knots, seeder, x_guess, None, f"seed {j + 1}/{len(guesses)}",
             strategy.seed_iterations_for(problem.params.n_links), strategy.seed_tolerance,
-            model=guess_model, quadratic_cost=strategy.quadratic_cost,
+            model=guess_model,
         )
         if out.success:
             seeds.append((report.cost, j, dircol.ReconstructStateTrajectory(out.result),
@@ -451,8 +454,7 @@ def _seeded(planner: _Planner, name: str, seeder: str, refiner: str, strategy: S
     for _cost, _j, x_traj, u_traj in seeds:
         for knots, solver, stage, model, iterations in schedule:
             dircol, out, _ = planner.solve(knots, solver, x_traj, u_traj, stage, iterations,
-                                           strategy.tolerance, model=model,
-                                           quadratic_cost=strategy.quadratic_cost)
+                                           strategy.tolerance, model=model)
             last = (dircol, out)
             if not out.success:
                 break
