@@ -9,8 +9,8 @@ with ``v = qdot``. Derived by Lagrange from the note's T and U (point masses
 Shorthands as in the note: ``c2 = cos(q2)``, ``s23 = sin(q2 + q3)``, and so on.
 
 Units: q rad, v rad/s, M kg*m^2, C v and tau_g N*m, energies J, u N*m.
-``M``, ``C``, ``C v`` and ``tau_g`` accept float arrays or object arrays of
-``pydrake.symbolic`` expressions (see :mod:`drake_acrobot.twin`).
+(:mod:`drake_acrobot.transcription` has the same model in absolute angles, batched and
+with derivatives, for the planner; the tests keep the two equal.)
 
 ``C`` is the note's factorization (the one its printed C follows), not the
 Christoffel one; only ``C v`` is unique, and that is what Drake's
@@ -27,9 +27,7 @@ from .params import AcrobotParams
 
 
 def _as_array(values) -> np.ndarray:
-    """Float array, or an object array kept as is (pydrake.symbolic expressions work too)."""
-    a = np.asarray(values)
-    return a if a.dtype == object else a.astype(float)
+    return np.asarray(values, dtype=float)
 
 
 def _split(params: AcrobotParams, q, v=None):

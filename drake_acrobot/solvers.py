@@ -2,14 +2,18 @@
 
 ``snopt``, ``ipopt`` and ``nlopt`` (NLopt's SLSQP), chosen by name, or ``auto``
 for the first available of those in that order. Iteration counts are read from
-IPOPT's own log file; Drake's SNOPT and NLopt interfaces report none, so for them
-``iterations`` is ``None``.
+IPOPT's own log file; Drake's SNOPT and NLopt interfaces report none (Drake's SNOPT
+build writes no iteration log), so for them ``iterations`` is ``None``. Every solve
+also counts its function evaluations (each new point at which the solver evaluates
+the program), whatever the solver.
 """
 
 from __future__ import annotations
 
 import re
 import tempfile
+import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -61,9 +65,21 @@ class SolveOutcome:
     success: bool
     status: str
     iterations: int | None
+    evaluations: int
 
 
-def _options(name: str, log: Path, max_iterations: int, tolerance: float) -> SolverOptions:
+# IPOPT from a point that is already optimal. Drake's IPOPT interface cannot pass the
+# multipliers of a warm start and Drake runs IPOPT's adaptive barrier update; from the
+# optimum that first moves away and then spends 50-600 quasi-Newton iterations coming
+# back (measured on the swing-up's final stage). A small monotone barrier, a small push
+# off the bounds and bound multipliers consistent with that barrier certify the point in
+# 1-5 iterations instead (2 and 3 links, 41 knots).
+IPOPT_WARM_START = {"mu_strategy": "monotone", "mu_init": 1e-6, "bound_push": 1e-8,
+                    "bound_frac": 1e-8, "bound_mult_init_method": "mu-based"}
+
+
+def _options(name: str, log: Path, max_iterations: int, tolerance: float,
+             warm_start: bool) -> SolverOptions:
     opts = SolverOptions()
     sid = SOLVERS[name]().solver_id()
     if name == "snopt":
@@ -79,6 +95,9 @@ def _options(name: str, log: Path, max_iterations: int, tolerance: float) -> Sol
         # a looser overall tolerance with a tight constraint tolerance keeps plans feasible.
         opts.SetOption(sid, "tol", 1e-4)
         opts.SetOption(sid, "constr_viol_tol", tolerance)
+        if warm_start:
+            for key, value in IPOPT_WARM_START.items():
+                opts.SetOption(sid, key, value)
     elif name == "nlopt":
         opts.SetOption(sid, "max_eval", 50 * max_iterations)
         opts.SetOption(sid, "constraint_tol", tolerance)
@@ -104,9 +123,17 @@ ACCEPT_TOLERANCE = 1e-6  # constraint tolerance for accepting SNOPT's INFO 41
 
 
 def solve_program(
-    prog: MathematicalProgram, name: str, *, max_iterations: int = 500, tolerance: float = 1e-8
+    prog: MathematicalProgram, name: str, *, max_iterations: int = 500, tolerance: float = 1e-8,
+    warm_start: bool = False,
+    heartbeat: Callable[[int, float], None] | None = None,
+    heartbeat_s: float = 2.0,
 ) -> SolveOutcome:
     """Solve ``prog`` from its initial guess with the solver ``name`` (already resolved).
+
+    ``warm_start``: the initial guess is (nearly) optimal already; IPOPT then starts with
+    a tiny barrier parameter (``IPOPT_WARM_START``). SNOPT and NLopt need no such hint.
+    ``heartbeat(evaluations, elapsed_s)`` is called at most every ``heartbeat_s`` seconds
+    during the solve.
 
     SNOPT ends with INFO 41 ("current point cannot be improved") when started at a point
     that is already optimal to within its precision, as the strategy's final stage can be.
@@ -114,9 +141,23 @@ def solve_program(
     ``ACCEPT_TOLERANCE``; its status says so.
     """
     solver = SOLVERS[name]()
+    count = [0]
+    begin = time.perf_counter()
+    last = [begin]
+
+    def counted(_z):
+        count[0] += 1
+        if heartbeat is not None:
+            now = time.perf_counter()
+            if now - last[0] >= heartbeat_s:
+                last[0] = now
+                heartbeat(count[0], now - begin)
+
+    prog.AddVisualizationCallback(counted, prog.decision_variables())
     with tempfile.TemporaryDirectory(prefix="drake_acrobot_solver_") as tmp:
         log = Path(tmp) / f"{name}.log"
-        result = solver.Solve(prog, None, _options(name, log, max_iterations, tolerance))
+        options = _options(name, log, max_iterations, tolerance, warm_start)
+        result = solver.Solve(prog, None, options)
         iterations = _iterations(name, log)
     status = result.get_solution_result().name
     success = bool(result.is_success())
@@ -127,4 +168,4 @@ def solve_program(
         success = True
         status = (f"{status} (SNOPT INFO 41: current point cannot be improved; every "
                   f"constraint holds to {ACCEPT_TOLERANCE:g}: accepted)")
-    return SolveOutcome(result, success, status, iterations)
+    return SolveOutcome(result, success, status, iterations, count[0])

@@ -5,35 +5,11 @@ other angles 0, ``v = 0``), minimizing ``integral u^T u dt`` (N^2 m^2 s) plus an
 optional ``duration_weight * T``, with ``|u_i| <= torque_limit`` (N*m) on every
 actuated joint and optional bounds on angles (rad) and speeds (rad/s).
 
-Why a strategy: the problem has many local optima, and Drake's solvers work
-from quasi-Newton Hessians, so from a straight-line guess they often end
-infeasible, or wander, or land in optima whose costs differ several-fold.
-The package solves in stages:
-
-1. *seed*: multi-start on a coarse grid (``seed_knots``, 11 by default) from
-   ``seed_starts`` deterministic guesses: the straight line plus smooth
-   perturbations (sums of ``sin(k pi t / T)``, k = 1..3, with seeded random
-   weights). Seeds are solved by IPOPT when available (measured here: it
-   finds the cheapest basins from poor guesses), else by the chosen solver.
-   The cheapest feasible seed goes on.
-2. *refine*: the seed's trajectories, resampled, start a solve at
-   ``2 * seed_knots - 1`` knots, and so on up to ``knots``; these are solved
-   by SNOPT when available (the fastest from a warm start here).
-3. *final*: the chosen solver solves the requested problem on the URDF plant
-   from the refined trajectories. If any stage fails, the next-best seed is tried.
-
-For 2 links, stages 1 and 2 run on the plant's symbolic twin
-(:mod:`drake_acrobot.twin`: the hand-derived equations, verified equal to the
-plant, as a ``SymbolicVectorSystem``), which ``DirectCollocation``
-differentiates about five times faster; for 3 links its expressions grow past
-the plant's cost, so they run on the plant (``Strategy.guess_model``). The
-answer is always the final stage's, solved on the plant.
-
-Because every solver's final solve starts from the same refined guess, the
-solvers land in the same local optimum; the guess itself never depends on the
-chosen solver.
-
-Every solve's status is kept; a failed plan is reported as failed.
+:func:`plan_swingup` solves it with the staged strategy of
+:mod:`drake_acrobot.strategy` (multi-start paths in NumPy, then a final solve by the
+chosen solver on the plant) and measures the answer: boundary error, torque-limit
+violation, collocation residuals between knots and independent integration of every
+segment. Every solve's status is kept; a failed plan is reported as failed.
 """
 
 from __future__ import annotations
@@ -53,7 +29,20 @@ from .params import AcrobotParams, hanging_state, upright_state
 from .plant import load_acrobot
 from .simulate import integrate_rk4
 from .solvers import available_solvers, resolve_solver, solve_program
-from .twin import make_twin
+from .strategy import (
+    DEFAULT_STRATEGY,
+    PLAIN,
+    StageReport,
+    Strategy,
+    run_paths,
+    seed_guesses,
+)
+from .transcription import hermite_trajectories
+
+__all__ = [
+    "DEFAULT_STRATEGY", "PLAIN", "StageReport", "Strategy", "SwingUpProblem", "SwingUpResult",
+    "dynamics_residuals", "knot_integration_errors", "plan_swingup", "seed_guesses",
+]
 
 DEFAULT_DURATION = 4.0  # s
 DEFAULT_KNOTS = 41
@@ -142,21 +131,6 @@ def _positive(name: str, value) -> None:
 
 
 @dataclass(frozen=True)
-class StageReport:
-    """One solver call of the strategy."""
-
-    stage: str
-    knots: int
-    solver: str
-    model: str  # "plant" (the URDF MultibodyPlant) or "twin" (see drake_acrobot.twin)
-    success: bool
-    status: str
-    cost: float
-    solve_time_s: float
-    iterations: int | None
-
-
-@dataclass(frozen=True)
 class SwingUpResult:
     """A plan and how good it is.
 
@@ -170,7 +144,8 @@ class SwingUpResult:
     with ``f`` the hand-derived dynamics (rad/s, rad/s^2). ``knot_integration_error``
     (and its median over segments) is the worst mismatch, rad or rad/s, when each
     segment is integrated independently from its first knot to the next
-    (:func:`knot_integration_errors`).
+    (:func:`knot_integration_errors`). ``iterations`` (IPOPT only, else None) and
+    ``evaluations`` (points the solver evaluated, any solver) are the final stage's.
     """
 
     problem: SwingUpProblem
@@ -182,6 +157,7 @@ class SwingUpResult:
     duration_s: float
     solve_time_s: float
     iterations: int | None
+    evaluations: int
     t: np.ndarray
     x: np.ndarray
     u: np.ndarray
@@ -255,143 +231,76 @@ def _add_effort_cost(problem: SwingUpProblem, dircol, prog, knots: int, quadrati
         prog.AddQuadraticCost(2 * w * np.eye(nu), np.zeros(nu), dircol.input(k), is_convex=True)
 
 
-def seed_guesses(problem: SwingUpProblem, knots: int, starts: int, seed: int = 0):
-    """Deterministic initial state trajectories: the straight line, then smooth perturbations.
+class _Dircol:
+    """``DirectCollocation`` on the plant, with the interface of :class:`HermiteSimpson`."""
 
-    Guess j > 0 adds ``sum_k a_jik sin(k pi s)``, k = 1..3, s = t/T, to each angle
-    (weights a ~ N(0, 1), seeded); speeds are the guess's time derivative.
-    Returns a list of ``PiecewisePolynomial`` state trajectories.
-    """
-    n = problem.params.n_links
-    T = problem.nominal_duration
-    t = np.linspace(0.0, T, knots)
-    s = t / T
-    rng = np.random.default_rng(seed)
-    base = np.outer(problem.x_start, 1 - s) + np.outer(problem.x_goal, s)
-    guesses = []
-    for j in range(starts):
-        q = base[:n].copy()
-        qd = np.tile((problem.x_goal[:n] - problem.x_start[:n])[:, None] / T, (1, knots))
-        if j > 0:
-            for k in (1, 2, 3):
-                a = rng.normal(0.0, 1.0, n)
-                q += np.outer(a, np.sin(k * np.pi * s))
-                qd += np.outer(a, k * np.pi / T * np.cos(k * np.pi * s))
-        guesses.append(PiecewisePolynomial.CubicHermite(t, np.vstack([q, qd]),
-                                                        _hermite_slopes(q, qd, t)))
-    return guesses
+    def __init__(self, dircol, prog, keep_alive=()):
+        self.dircol, self.prog = dircol, prog
+        self._keep_alive = keep_alive  # DirectCollocation holds plain pointers to these
+
+    def set_initial_trajectory(self, x_traj, u_traj) -> None:
+        self.dircol.SetInitialTrajectory(
+            u_traj if u_traj is not None else PiecewisePolynomial(), x_traj)
+
+    def samples(self, result):
+        d = self.dircol
+        return d.GetSampleTimes(result), d.GetStateSamples(result).T, d.GetInputSamples(result).T
+
+    def reconstruct(self, result):
+        return (self.dircol.ReconstructStateTrajectory(result),
+                self.dircol.ReconstructInputTrajectory(result))
 
 
-def _hermite_slopes(q, qd, t):
-    """Slopes for the guess's cubic Hermite: qdot for q, finite-difference qddot for qdot."""
-    qdd = np.gradient(qd, t, axis=1)
-    return np.vstack([qd, qdd])
+def _solve_on_plant(problem, strategy, name, knots, x_guess, u_guess, stage, max_iterations,
+                    progress, warm_start):
+    """One DirectCollocation solve on the plant; returns (program, outcome, report)."""
+    plant = load_acrobot(params=problem.params).plant
+    context = plant.CreateDefaultContext()
+    program = _Dircol(*_build(problem, knots, plant, context,
+                              plant.get_actuation_input_port().get_index(),
+                              strategy.quadratic_cost), keep_alive=(plant, context))
+    program.set_initial_trajectory(x_guess, u_guess)
+    heartbeat = None
+    if progress is not None:
+        def heartbeat(evaluations, elapsed):
+            progress(f"{stage}: {knots} knots, {name} on the plant: running, "
+                     f"{evaluations} evaluations, {elapsed:.0f} s")
+    begin = time.perf_counter()
+    out = solve_program(program.prog, name, max_iterations=max_iterations,
+                        tolerance=strategy.tolerance, warm_start=warm_start, heartbeat=heartbeat)
+    if out.success and not np.all(np.isfinite(out.result.GetSolution())):
+        out = replace(out, success=False, status=f"{out.status} (non-finite solution)")
+    report = StageReport(stage, None, knots, name, "plant", out.success, out.status,
+                         float(out.result.get_optimal_cost()), time.perf_counter() - begin,
+                         out.iterations, out.evaluations)
+    if progress is not None:
+        progress(report.describe())
+    return program, out, report
 
 
 @dataclass(frozen=True)
-class Strategy:
-    """How to solve. See the module docstring."""
+class _Answer:
+    """What :func:`_result` measures: knots, trajectories (None if unusable), outcome."""
 
-    seed_knots: int = 11
-    seed_starts: int = 6
-    seed: int = 0
-    seed_max_iterations: int | None = None  # None: 60 for 2 links, 100 for 3 (see below)
-    seed_tolerance: float = 1e-6
-    refine_max_iterations: int = 100
-    max_iterations: int = 1000
-    tolerance: float = 1e-8
-    use_seed: bool = True
-    quadratic_cost: bool = True  # fixed duration: the effort cost as plain quadratics
-    guess_model: str = "auto"  # "twin", "plant", or "auto": the twin for 2 links only
-
-    def seed_iterations_for(self, n_links: int) -> int:
-        """IPOPT's cap per seed. Measured on the default problems: feasible 2-link seeds
-        converge in at most 55 iterations, 3-link ones in up to 87; the cap ends the others."""
-        if self.seed_max_iterations is not None:
-            return self.seed_max_iterations
-        return 60 if n_links == 2 else 100
-
-    def model_for(self, n_links: int) -> str:
-        """Where seeds and refinements run. The twin's symbolic 3-link dynamics are larger
-        than the plant's autodiff (measured per collocation constraint: 2 links 0.07 ms on
-        the twin against 0.39 ms on the plant; 3 links 0.86 ms against 0.60 ms)."""
-        if self.guess_model == "auto":
-            return "twin" if n_links == 2 else "plant"
-        if self.guess_model not in ("twin", "plant"):
-            raise ProblemError(f"guess_model must be auto, twin or plant, got {self.guess_model!r}")
-        return self.guess_model
+    t: np.ndarray
+    x: np.ndarray
+    u: np.ndarray
+    trajectories: tuple | None
+    success: bool
+    status: str
+    cost: float
+    iterations: int | None
+    evaluations: int
 
 
-DEFAULT_STRATEGY = Strategy()
-"""The package's staged strategy with its default settings."""
-
-PLAIN = Strategy(use_seed=False, quadratic_cost=False)
-"""No strategy: stock ``DirectCollocation`` (its own ``AddRunningCost``), one solve at the
-requested knots from the straight-line guess."""
-
-
-def _knot_schedule(seed_knots: int, knots: int) -> list[int]:
-    """seed, 2*seed-1, ... while below knots, then knots."""
-    stages, k = [], seed_knots
-    while k < knots:
-        stages.append(k)
-        k = 2 * k - 1
-    return stages + [knots]
-
-
-class _Planner:
-    """Holds the plant for one planning call (no state survives the call)."""
-
-    def __init__(self, problem: SwingUpProblem, strategy: Strategy,
-                 progress: Callable[[str], None] | None):
-        self.problem = problem
-        self.quadratic_cost = strategy.quadratic_cost
-        plant = load_acrobot(params=problem.params).plant
-        twin = make_twin(problem.params)
-        self.systems = {
-            "plant": (plant, plant.CreateDefaultContext(),
-                      plant.get_actuation_input_port().get_index()),
-            "twin": (twin, twin.CreateDefaultContext(), twin.get_input_port(0).get_index()),
-        }
-        self.progress = progress
-        self.stages: list[StageReport] = []
-
-    def say(self, message: str) -> None:
-        if self.progress is not None:
-            self.progress(message)
-
-    def solve(self, knots, solver, x_guess, u_guess, stage, max_iterations, tolerance,
-              model: str = "plant"):
-        dircol, prog = _build(self.problem, knots, *self.systems[model], self.quadratic_cost)
-        dircol.SetInitialTrajectory(u_guess if u_guess is not None else PiecewisePolynomial(),
-                                    x_guess)
-        start = time.perf_counter()
-        if self.progress is not None:  # a Python call per evaluation: only when someone listens
-            self._add_heartbeat(prog, f"{stage}: {knots} knots, {solver}", start)
-        out = solve_program(prog, solver, max_iterations=max_iterations, tolerance=tolerance)
-        wall = time.perf_counter() - start
-        if out.success and not np.all(np.isfinite(out.result.GetSolution())):
-            out = replace(out, success=False, status=f"{out.status} (non-finite solution)")
-        cost = float(out.result.get_optimal_cost())
-        report = StageReport(stage, knots, solver, model, out.success, out.status, cost, wall,
-                             out.iterations)
-        self.stages.append(report)
-        self.say(f"{stage}: {knots} knots, {solver} on the {model}: {out.status}, "
-                 f"cost {cost:.4g}, {wall:.2f} s")
-        return dircol, out, report
-
-    def _add_heartbeat(self, prog, label: str, start: float, every_s: float = 2.0) -> None:
-        """Report a long solve's progress: evaluations so far, every ``every_s`` seconds."""
-        state = {"calls": 0, "last": start}
-
-        def beat(_z):
-            state["calls"] += 1
-            now = time.perf_counter()
-            if now - state["last"] >= every_s:
-                state["last"] = now
-                self.say(f"{label}: running, {state['calls']} evaluations, {now - start:.0f} s")
-
-        prog.AddVisualizationCallback(beat, prog.decision_variables())
+def _plant_answer(program, out) -> _Answer:
+    t, x, u = program.samples(out.result)
+    finite = bool(np.all(np.isfinite(t)) and np.all(np.isfinite(x)) and np.all(np.isfinite(u)))
+    return _Answer(t, x, u, program.reconstruct(out.result) if finite else None,
+                   out.success and finite,
+                   out.status if finite else f"{out.status} (non-finite solution)",
+                   float(out.result.get_optimal_cost()) if finite else float("nan"),
+                   out.iterations, out.evaluations)
 
 
 def plan_swingup(
@@ -403,66 +312,54 @@ def plan_swingup(
 ) -> SwingUpResult:
     """Plan the swing-up. Never raises on a failed solve: the result says so.
 
+    ``progress`` (optional) receives one line per solver call, and a heartbeat every 2 s
+    inside a long solve on the plant.
+
     Raises:
         SolverUnavailableError: ``solver`` is unknown or not available.
     """
     name = resolve_solver(solver)
-    planner = _Planner(problem, strategy, progress)
     start = time.perf_counter()
     if not strategy.use_seed:
         x_line = seed_guesses(problem, problem.knots, 1)[0]
-        dircol, out, _ = planner.solve(problem.knots, name, x_line, None, "plain",
-                                       strategy.max_iterations, strategy.tolerance)
-        seed_solver = name
+        program, out, report = _solve_on_plant(problem, strategy, name, problem.knots, x_line,
+                                               None, "plain", strategy.max_iterations, progress,
+                                               warm_start=False)
+        answer, stages, seed_solver = _plant_answer(program, out), (report,), name
     else:
         have = available_solvers()
         seed_solver = "ipopt" if "ipopt" in have else name
         refiner = "snopt" if "snopt" in have else name
-        dircol, out = _seeded(planner, name, seed_solver, refiner, strategy)
+        answer, stages = _staged(problem, strategy, name, seed_solver, refiner, progress)
     wall = time.perf_counter() - start
-    return _result(problem, name, seed_solver, dircol, out, wall, tuple(planner.stages))
+    return _result(problem, name, seed_solver, answer, wall, stages)
 
 
-def _seeded(planner: _Planner, name: str, seeder: str, refiner: str, strategy: Strategy):
-    """Multi-start at the seed grid, refine (with ``refiner``), final solve with ``name``."""
-    problem = planner.problem
-    guess_model = strategy.model_for(problem.params.n_links)
-    seed_knots = min(strategy.seed_knots, problem.knots)
-    seeds = []
-    guesses = seed_guesses(problem, seed_knots, strategy.seed_starts, strategy.seed)
-    for j, x_guess in enumerate(guesses):
-        dircol, out, report = planner.solve(
-            seed_knots, seeder, x_guess, None, f"seed {j + 1}/{len(guesses)}",
-            strategy.seed_iterations_for(problem.params.n_links), strategy.seed_tolerance,
-            model=guess_model,
-        )
+def _staged(problem, strategy, name, seeder, refiner, progress):
+    """Every start's path, then the final solve on the plant from the cheapest complete one."""
+    paths = run_paths(problem, strategy, seeder, refiner, progress)
+    stages = [report for path in paths for report in path.stages]
+    complete = sorted((p for p in paths if p.complete), key=lambda p: (p.cost, p.start))
+    for path in complete:
+        x_traj, u_traj = hermite_trajectories(problem.params, *path.samples)
+        program, out, report = _solve_on_plant(problem, strategy, name, problem.knots, x_traj,
+                                               u_traj, "final", strategy.max_iterations,
+                                               progress, warm_start=True)
+        stages.append(report)
         if out.success:
-            seeds.append((report.cost, j, dircol.ReconstructStateTrajectory(out.result),
-                          dircol.ReconstructInputTrajectory(out.result)))
-    seeds.sort(key=lambda s: (s[0], s[1]))
-    last = (dircol, out)
-    refine = _knot_schedule(seed_knots, problem.knots)[1:]
-    if guess_model == "plant":
-        refine = refine[:-1]  # the final stage solves that grid on the plant anyway
-    elif not refine:
-        # Polish the coarse seed on the twin at the final grid first: from a seed converged
-        # only to the seed tolerance, SNOPT on the plant can stall (INFO 41).
-        refine = [problem.knots]
-    schedule = [(k, refiner, "refine", guess_model, strategy.refine_max_iterations)
-                for k in refine]
-    schedule.append((problem.knots, name, "final", "plant", strategy.max_iterations))
-    for _cost, _j, x_traj, u_traj in seeds:
-        for knots, solver, stage, model, iterations in schedule:
-            dircol, out, _ = planner.solve(knots, solver, x_traj, u_traj, stage, iterations,
-                                           strategy.tolerance, model=model)
-            last = (dircol, out)
-            if not out.success:
-                break
-            x_traj = dircol.ReconstructStateTrajectory(out.result)
-            u_traj = dircol.ReconstructInputTrajectory(out.result)
-        else:
-            return dircol, out
-    return last
+            break
+    if complete:
+        return _plant_answer(program, out), tuple(stages)
+    # No start reached the requested grid: report the one that got furthest, as failed.
+    best = max(paths, key=lambda p: (p.stages[-1].knots, len(p.stages), -p.stages[-1].cost))
+    last = best.stages[-1]
+    t, x, u = best.samples
+    status = (f"no start reached {problem.knots} knots; furthest: start {best.start + 1}, "
+              f"{last.stage} at {last.knots} knots by {last.solver}: {last.status}")
+    finite = bool(np.all(np.isfinite(x)) and np.all(np.isfinite(u)))
+    trajectories = hermite_trajectories(problem.params, t, x, u) if finite else None
+    return _Answer(t, x, u, trajectories, False, status, last.cost, last.iterations,
+                   last.evaluations), tuple(stages)
 
 
 def dynamics_residuals(params: AcrobotParams, x_traj, u_traj, t_knots, fractions) -> np.ndarray:
@@ -496,36 +393,27 @@ def knot_integration_errors(params: AcrobotParams, t, x, u, substeps: int = 20) 
     return errors
 
 
-def _result(problem, name, seed_solver, dircol, out, wall, stages) -> SwingUpResult:
-    res = out.result
+def _result(problem, name, seed_solver, answer: _Answer, wall, stages) -> SwingUpResult:
     p = problem.params
-    t = dircol.GetSampleTimes(res)
-    x = dircol.GetStateSamples(res).T
-    u = dircol.GetInputSamples(res).T
-    finite = bool(np.all(np.isfinite(t)) and np.all(np.isfinite(x)) and np.all(np.isfinite(u)))
-    if finite:
-        x_traj = dircol.ReconstructStateTrajectory(res)
-        u_traj = dircol.ReconstructInputTrajectory(res)
-    else:  # e.g. NLopt ending on NaN: the plant refuses to evaluate it; keep the raw samples
-        x_traj = u_traj = PiecewisePolynomial()
+    t, x, u = answer.t, answer.x, answer.u
     boundary = max(np.max(np.abs(x[0] - problem.x_start)), np.max(np.abs(x[-1] - problem.x_goal)))
     violation = 0.0
     if p.torque_limit is not None:
         violation = float(max(0.0, np.max(np.abs(u)) - p.torque_limit))
-    if finite:
+    if answer.trajectories is not None:
+        x_traj, u_traj = answer.trajectories
         mid = dynamics_residuals(p, x_traj, u_traj, t, (0.5,))
         every = dynamics_residuals(p, x_traj, u_traj, t, (0.25, 0.5, 0.75))
         segments = knot_integration_errors(p, t, x, u)
-    else:
+    else:  # e.g. NLopt ending on NaN: the plant refuses to evaluate it; keep the raw samples
+        x_traj = u_traj = PiecewisePolynomial()
         mid = every = segments = np.array([np.inf])
-    success = out.success and finite
     return SwingUpResult(
-        problem=problem, solver=name, seed_solver=seed_solver, success=success,
-        status=out.status if finite else f"{out.status} (non-finite solution)",
-        cost=float(res.get_optimal_cost()) if finite else float("nan"),
-        duration_s=float(t[-1] - t[0]),
-        solve_time_s=wall, iterations=out.iterations, t=t, x=x, u=u, x_trajectory=x_traj,
-        u_trajectory=u_traj, boundary_error=float(boundary), torque_violation=violation,
+        problem=problem, solver=name, seed_solver=seed_solver, success=answer.success,
+        status=answer.status, cost=answer.cost, duration_s=float(t[-1] - t[0]),
+        solve_time_s=wall, iterations=answer.iterations, evaluations=answer.evaluations,
+        t=t, x=x, u=u, x_trajectory=x_traj, u_trajectory=u_traj,
+        boundary_error=float(boundary), torque_violation=violation,
         dynamics_error_midpoint=float(np.max(mid)), dynamics_error_max=float(np.max(every)),
         knot_integration_error=float(np.max(segments)),
         knot_integration_error_median=float(np.median(segments)), stages=stages,

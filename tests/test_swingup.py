@@ -9,14 +9,8 @@ from drake_acrobot import AcrobotParams, ProblemError, SolverUnavailableError, d
 from drake_acrobot import equations as eq
 from drake_acrobot.simulate import integrate_rk4
 from drake_acrobot.solvers import available_solvers, resolve_solver
-from drake_acrobot.swingup import (
-    PLAIN,
-    Strategy,
-    SwingUpProblem,
-    _knot_schedule,
-    plan_swingup,
-    seed_guesses,
-)
+from drake_acrobot.strategy import knot_schedule, usable_workers
+from drake_acrobot.swingup import PLAIN, Strategy, SwingUpProblem, plan_swingup, seed_guesses
 
 # A small problem every solver handles in a few seconds: 2 links, 11 knots, 4 s, |u| <= 10.
 SMALL = SwingUpProblem(default_params(2), knots=11)
@@ -76,22 +70,46 @@ def test_infeasible_torque_limit_reports_failure():
                         strategy=Strategy(seed_starts=2, seed_max_iterations=30,
                                           max_iterations=50))
     assert not plan.success
-    assert plan.status != "kSolutionFound"
+    assert plan.status.startswith("no start reached 11 knots")
+    assert plan.stages[-1].stage != "final"  # nothing to hand to the plant
 
 
-def test_twin_stages_then_a_final_solve_on_the_plant(small_plans):
+def test_numpy_stages_then_a_final_solve_on_the_plant(small_plans):
     for plan in small_plans.values():
         stages = plan.stages
         assert stages[-1].stage == "final" and stages[-1].model == "plant"
-        assert all(s.model == "twin" for s in stages[:-1])  # 2 links: guesses on the twin
+        assert all(s.model == "numpy" for s in stages[:-1])
+        # every start is carried as far as it gets; the final solve starts from the cheapest
+        complete = [s for s in stages[:-1] if s.knots == 11 and s.stage == "refine" and s.success]
+        assert complete and stages[-1].cost == pytest.approx(min(s.cost for s in complete),
+                                                             rel=1e-6)
+        assert {s.start for s in stages[:-1]} == {0, 1, 2}
 
 
-def test_guess_model_can_be_the_plant():
-    plan = plan_swingup(SMALL, solver="snopt", strategy=Strategy(seed_starts=3,
-                                                                 guess_model="plant"))
-    assert plan.success and {s.model for s in plan.stages} == {"plant"}
-    with pytest.raises(ProblemError, match="guess_model"):
-        plan_swingup(SMALL, solver="snopt", strategy=Strategy(guess_model="mesh"))
+def test_the_plan_does_not_depend_on_the_number_of_workers():
+    one = plan_swingup(SMALL, solver="snopt", strategy=Strategy(seed_starts=3, workers=1))
+    two = plan_swingup(SMALL, solver="snopt", strategy=Strategy(seed_starts=3, workers=2))
+    assert one.success and two.success
+    assert np.array_equal(one.x, two.x) and one.cost == two.cost
+    assert [s.status for s in one.stages] == [s.status for s in two.stages]
+
+
+def test_workers_fall_back_to_one_process_where_forking_is_unsafe(monkeypatch):
+    import threading
+
+    assert usable_workers(Strategy(workers=1)) == 1
+    assert usable_workers(Strategy(workers=8, seed_starts=3)) <= 3
+    monkeypatch.setattr(threading, "active_count", lambda: 2)  # e.g. a Meshcat server thread
+    assert usable_workers(Strategy(workers=2)) == 1
+
+
+@pytest.mark.parametrize("kwargs, words", [
+    (dict(workers=0), "workers"), (dict(seed_starts=0), "seed_starts"),
+    (dict(seed_knots=2), "seed_knots"), (dict(refine_max_iterations=0), "refine_max_iterations"),
+])
+def test_bad_strategies(kwargs, words):
+    with pytest.raises(ProblemError, match=words):
+        Strategy(**kwargs)
 
 
 def test_plain_strategy_is_one_solve_from_the_straight_line():
@@ -116,7 +134,7 @@ def test_speed_and_angle_bounds_hold(small_plans):
     assert plan.success, plan.status
     assert np.max(np.abs(plan.x[:, 1])) <= 2.5 + 1e-6
     assert np.max(np.abs(plan.x[:, 2:])) <= 12.0 + 1e-6
-    assert plan.cost > small_plans["snopt"].cost  # a bound that bites costs effort
+    # (no cost comparison: both are local optima, and the bounded one can be the cheaper)
 
 
 @pytest.mark.parametrize(
@@ -145,10 +163,11 @@ def test_unknown_solver():
 
 
 def test_knot_schedule():
-    assert _knot_schedule(11, 41) == [11, 21, 41]
-    assert _knot_schedule(11, 81) == [11, 21, 41, 81]
-    assert _knot_schedule(11, 30) == [11, 21, 30]
-    assert _knot_schedule(11, 11) == [11]
+    assert knot_schedule(11, 41) == [11, 21, 41]
+    assert knot_schedule(11, 81) == [11, 21, 41, 81]
+    assert knot_schedule(11, 30) == [11, 21, 30]
+    assert knot_schedule(11, 11) == [11]
+    assert knot_schedule(11, 7) == [7]
 
 
 def test_seed_guesses_are_deterministic_and_start_with_the_straight_line():
@@ -172,7 +191,7 @@ def test_a_nan_solution_is_a_failure_not_a_crash(monkeypatch):
     def nan_solver(prog, name, **_kwargs):
         result = solve_program(prog, "snopt", max_iterations=1).result
         result.set_x_val(np.full(prog.num_vars(), np.nan))
-        return SolveOutcome(result, True, "kSolutionFound", None)
+        return SolveOutcome(result, True, "kSolutionFound", None, 1)
 
     monkeypatch.setattr(swingup, "solve_program", nan_solver)
     plan = plan_swingup(SMALL, solver="nlopt", strategy=PLAIN)

@@ -1,0 +1,254 @@
+"""How the swing-up is solved: multi-start paths in NumPy, on every core, then the plant.
+
+The swing-up has many local optima, and Drake's solvers work from quasi-Newton Hessians,
+so from a straight-line guess they often end infeasible, wander, or land in optima whose
+costs differ several-fold. The strategy:
+
+1. *paths*: ``seed_starts`` deterministic initial guesses (the straight line plus smooth
+   perturbations, :func:`seed_guesses`). Each start is solved on a coarse grid
+   (``seed_knots``, 11 by default) by IPOPT, which gets feasible from poor guesses more
+   often than SNOPT here; then, resampled, on ``2 * seed_knots - 1`` knots and so on up
+   to the requested knots, by SNOPT (the fastest from a warm start). All of these run on
+   :mod:`drake_acrobot.transcription`, Drake's ``DirectCollocation`` transcription in
+   NumPy, with the starts spread over the machine's cores (forked worker processes).
+2. *final*: the cheapest start that reached the requested grid is solved once more by
+   the chosen solver, now by ``DirectCollocation`` on the URDF plant, from its (already
+   optimal) knots; if that fails, the next cheapest.
+
+Every start is carried to the requested grid because a coarse grid's cost predicts the
+fine grid's poorly (measured: the cheapest 11-knot seed is rarely the cheapest at 41
+knots, and many coarse solutions do not survive refinement). The guess never depends on
+the chosen solver, so all solvers end in the same local optimum; and the answer never
+depends on the number of workers, only on the starts.
+"""
+
+from __future__ import annotations
+
+import math
+import multiprocessing
+import os
+import sys
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.trajectories import PiecewisePolynomial
+
+from .errors import ProblemError
+from .solvers import solve_program
+from .transcription import HermiteSimpson
+
+
+@dataclass(frozen=True)
+class StageReport:
+    """One solver call: stage ("seed", "refine", "final" or "plain"), start index, grid,
+    solver, model ("numpy": :mod:`drake_acrobot.transcription`; "plant":
+    ``DirectCollocation`` on the URDF plant), outcome, cost, wall time (s), IPOPT
+    iterations (None for other solvers) and function evaluations."""
+
+    stage: str
+    start: int | None
+    knots: int
+    solver: str
+    model: str
+    success: bool
+    status: str
+    cost: float
+    solve_time_s: float
+    iterations: int | None
+    evaluations: int
+
+    def describe(self) -> str:
+        start = "" if self.start is None else f"start {self.start + 1}, "
+        return (f"{self.stage}: {start}{self.knots} knots, {self.solver} on the {self.model}: "
+                f"{self.status}, cost {self.cost:.4g}, {self.solve_time_s:.2f} s")
+
+
+@dataclass(frozen=True)
+class Strategy:
+    """How to solve (see the module docstring).
+
+    Attributes:
+        seed_knots: the coarse grid of the first stage of every start.
+        seed_starts: number of starts (initial guesses).
+        seed: random seed of the perturbed guesses.
+        seed_max_iterations: IPOPT's cap per seed; None: 60 for 2 links, 100 for 3.
+        seed_tolerance: constraint tolerance of the seeds.
+        refine_max_iterations: cap per refinement (SNOPT major iterations) up to 41 knots;
+            finer grids get proportionally more (:meth:`refine_iterations_for`).
+        max_iterations: cap of the final solve.
+        tolerance: constraint tolerance of refinements and the final solve.
+        use_seed: False: no strategy, one solve from the straight line (see ``PLAIN``).
+        quadratic_cost: fixed duration: the plant's effort cost as plain quadratics.
+        workers: processes for the starts; None: one per available core (at most
+            ``seed_starts``); 1: all in this process. Results do not depend on it.
+    """
+
+    seed_knots: int = 11
+    seed_starts: int = 6
+    seed: int = 0
+    seed_max_iterations: int | None = None
+    seed_tolerance: float = 1e-6
+    refine_max_iterations: int = 100
+    max_iterations: int = 1000
+    tolerance: float = 1e-8
+    use_seed: bool = True
+    quadratic_cost: bool = True
+    workers: int | None = None
+
+    def __post_init__(self) -> None:
+        for name in ("seed_knots", "seed_starts", "refine_max_iterations", "max_iterations"):
+            value = getattr(self, name)
+            if not isinstance(value, int) or value < (3 if name == "seed_knots" else 1):
+                raise ProblemError(f"Strategy.{name} must be a positive integer"
+                                   f"{' >= 3' if name == 'seed_knots' else ''}, got {value!r}")
+        if self.workers is not None and (not isinstance(self.workers, int) or self.workers < 1):
+            raise ProblemError(f"Strategy.workers must be None or an integer >= 1, "
+                               f"got {self.workers!r}")
+
+    def seed_iterations_for(self, n_links: int) -> int:
+        """IPOPT's cap per seed. Measured on the default problems: feasible 2-link seeds
+        converge in at most 55 iterations, 3-link ones in up to 87; the cap ends the others."""
+        if self.seed_max_iterations is not None:
+            return self.seed_max_iterations
+        return 60 if n_links == 2 else 100
+
+    def refine_iterations_for(self, knots: int) -> int:
+        """The refinement cap on a grid of ``knots``: ``refine_max_iterations`` up to 41
+        knots, scaled with the number of segments beyond (measured: the default 2-link
+        problem needs about 180 evaluations to converge at 81 knots, 30-160 at 21-41)."""
+        return max(self.refine_max_iterations, round(self.refine_max_iterations * (knots - 1) / 40))
+
+
+DEFAULT_STRATEGY = Strategy()
+"""The package's strategy with its default settings."""
+
+PLAIN = Strategy(use_seed=False, quadratic_cost=False)
+"""No strategy: stock ``DirectCollocation`` (its own ``AddRunningCost``), one solve at the
+requested knots from the straight-line guess."""
+
+
+def seed_guesses(problem, knots: int, starts: int, seed: int = 0) -> list[PiecewisePolynomial]:
+    """Deterministic initial state trajectories: the straight line, then smooth perturbations.
+
+    Guess j > 0 adds ``sum_k a_jik sin(k pi s)``, k = 1..3, s = t/T, to each angle
+    (weights a ~ N(0, 1), seeded); speeds are the guess's time derivative.
+    """
+    n = problem.params.n_links
+    T = problem.nominal_duration
+    t = np.linspace(0.0, T, knots)
+    s = t / T
+    rng = np.random.default_rng(seed)
+    base = np.outer(problem.x_start, 1 - s) + np.outer(problem.x_goal, s)
+    guesses = []
+    for j in range(starts):
+        q = base[:n].copy()
+        qd = np.tile((problem.x_goal[:n] - problem.x_start[:n])[:, None] / T, (1, knots))
+        if j > 0:
+            for k in (1, 2, 3):
+                a = rng.normal(0.0, 1.0, n)
+                q += np.outer(a, np.sin(k * np.pi * s))
+                qd += np.outer(a, k * np.pi / T * np.cos(k * np.pi * s))
+        qdd = np.gradient(qd, t, axis=1)
+        guesses.append(PiecewisePolynomial.CubicHermite(t, np.vstack([q, qd]),
+                                                        np.vstack([qd, qdd])))
+    return guesses
+
+
+def knot_schedule(seed_knots: int, knots: int) -> list[int]:
+    """seed, 2*seed-1, ... while below knots, then knots (knots alone if <= seed)."""
+    if knots <= seed_knots:
+        return [knots]
+    stages, k = [], seed_knots
+    while k < knots:
+        stages.append(k)
+        k = 2 * k - 1
+    return stages + [knots]
+
+
+@dataclass(frozen=True)
+class Path:
+    """One start carried as far as it got: its stages and the last stage's knots
+    ``(t (K,), x (K, nx), u (K, nu))``; ``complete`` if it reached the requested grid."""
+
+    start: int
+    stages: tuple[StageReport, ...]
+    samples: tuple[np.ndarray, np.ndarray, np.ndarray]
+    complete: bool
+
+    @property
+    def cost(self) -> float:
+        return self.stages[-1].cost if self.complete else math.inf
+
+
+def run_path(problem, strategy: Strategy, start: int, seeder: str, refiner: str,
+             say: Callable[[str], None] | None = None) -> Path:
+    """Seed start ``start`` on the coarse grid, then refine it up to ``problem.knots``."""
+    n_links = problem.params.n_links
+    schedule = knot_schedule(strategy.seed_knots, problem.knots)
+    x_guess = seed_guesses(problem, schedule[0], strategy.seed_starts, strategy.seed)[start]
+    u_guess = None
+    if len(schedule) == 1:
+        schedule = [schedule[0]] + schedule  # seed, then polish on the same grid
+    stages: list[StageReport] = []
+    for i, knots in enumerate(schedule):
+        seeding = i == 0
+        program = HermiteSimpson(problem, knots)
+        program.set_initial_trajectory(x_guess, u_guess)
+        solver = seeder if seeding else refiner
+        begin = time.perf_counter()
+        cap = (strategy.seed_iterations_for(n_links) if seeding
+               else strategy.refine_iterations_for(knots))
+        out = solve_program(
+            program.prog, solver, max_iterations=cap,
+            tolerance=strategy.seed_tolerance if seeding else strategy.tolerance,
+        )
+        finite = bool(np.all(np.isfinite(out.result.GetSolution())))
+        report = StageReport(
+            "seed" if seeding else "refine", start, knots, solver, "numpy",
+            out.success and finite, out.status if finite else f"{out.status} (non-finite)",
+            float(out.result.get_optimal_cost()), time.perf_counter() - begin,
+            out.iterations, out.evaluations)
+        stages.append(report)
+        if say is not None:
+            say(report.describe())
+        samples = program.samples(out.result)
+        if not report.success:
+            return Path(start, tuple(stages), samples, False)
+        x_guess, u_guess = program.reconstruct(out.result)
+    return Path(start, tuple(stages), samples, True)
+
+
+def _run_path_job(args) -> Path:
+    return run_path(*args)
+
+
+def usable_workers(strategy: Strategy) -> int:
+    """Worker processes to use: 1 where forking is not safe (not Linux, other threads
+    running, or inside a daemonic worker), else ``strategy.workers`` or one per core."""
+    wanted = strategy.workers or len(os.sched_getaffinity(0))
+    wanted = min(wanted, strategy.seed_starts)
+    if (wanted <= 1 or not sys.platform.startswith("linux") or threading.active_count() > 1
+            or multiprocessing.current_process().daemon):
+        return 1
+    return wanted
+
+
+def run_paths(problem, strategy: Strategy, seeder: str, refiner: str,
+              say: Callable[[str], None] | None = None) -> list[Path]:
+    """Every start's path, in start order (in parallel where :func:`usable_workers` allows)."""
+    starts = range(strategy.seed_starts)
+    workers = usable_workers(strategy)
+    if workers == 1:
+        return [run_path(problem, strategy, j, seeder, refiner, say) for j in starts]
+    jobs = [(problem, strategy, j, seeder, refiner) for j in starts]
+    paths = []
+    with multiprocessing.get_context("fork").Pool(workers) as pool:
+        for path in pool.imap(_run_path_job, jobs):
+            if say is not None:
+                for report in path.stages:
+                    say(report.describe())
+            paths.append(path)
+    return paths

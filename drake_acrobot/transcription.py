@@ -1,0 +1,283 @@
+"""Drake's ``DirectCollocation`` transcription, vectorized in NumPy, for the strategy's guesses.
+
+The swing-up strategy (:mod:`drake_acrobot.swingup`) solves many small problems before
+its final one: multi-start seeds on a coarse grid and refinements on finer ones. On the
+``MultibodyPlant``, ``DirectCollocation`` differentiates one collocation constraint at a
+time through the plant's autodiff (measured: 0.4 ms per constraint for 2 links, 0.6 ms for
+3). This module states the identical transcription as one vector constraint over all
+segments, evaluated in a handful of NumPy calls, with exact derivatives by the complex step:
+
+* knots ``t_k = k h``, states ``x_k``, inputs ``u_k`` (first-order hold between knots);
+* per segment, with ``f_k = f(x_k, u_k)``, the collocation point
+  ``x_c = (x_k + x_k+1)/2 + h (f_k - f_k+1)/8``, ``xdot_c = 3 (x_k+1 - x_k)/(2h) - (f_k + f_k+1)/4``
+  and the defect ``xdot_c - f(x_c, (u_k + u_k+1)/2) = 0`` (the cubic Hermite interpolant's
+  derivative matches the dynamics at the segment midpoint), as Drake's
+  ``DirectCollocationConstraint`` does;
+* the effort cost ``integral u^T u dt`` by the trapezoid rule, as ``AddRunningCost`` does.
+
+A free duration uses one time step ``h`` for every segment (Drake's
+``AddEqualTimeIntervalsConstraints``). The dynamics are the point-mass model written in
+absolute link angles (:func:`point_mass_dynamics`); the tests check them against the
+hand-derived equations and the plant to rounding error. The strategy's final solve is
+always Drake's ``DirectCollocation`` on the plant.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
+from pydrake.solvers import MathematicalProgram
+from pydrake.trajectories import PiecewisePolynomial
+
+from .params import AcrobotParams
+
+
+class PointMassModel:
+    """The point-mass acrobot's ``f(x, u)`` and its derivatives for batches of points.
+
+    Written in absolute link angles ``theta = S q`` (``S`` lower-triangular ones), rad:
+    with ``mu_ab`` the mass at and beyond links a and b and ``L_ab = l_a l_b mu_ab``,
+    ``M_theta = L * cos(theta_a - theta_b)``, velocity terms
+    ``c_a = sum_b L_ab sin(theta_a - theta_b) omega_b^2`` and gravity
+    ``g_a = -g l_a mu_aa sin(theta_a)``; in the relative angles ``q``,
+    ``S^T M_theta S vdot = S^T (g - c) + B u``. Derivatives are analytic (the tests check
+    them against complex-step ones, and ``f`` against the hand-derived equations).
+    """
+
+    def __init__(self, params: AcrobotParams):
+        n = self.n = params.n_links
+        self.nu = params.n_inputs
+        m, lengths = np.asarray(params.masses), np.asarray(params.lengths)
+        outer = np.cumsum(m[::-1])[::-1]
+        self.L = np.outer(lengths, lengths) * outer[np.maximum.outer(np.arange(n), np.arange(n))]
+        self.g = -params.gravity * lengths * outer
+        self.S = np.tril(np.ones((n, n)))
+        self.B = np.zeros((n, self.nu))
+        self.B[np.asarray(params.actuated_joints) - 1, np.arange(self.nu)] = 1.0
+
+    def _terms(self, x, u):
+        n, S = self.n, self.S
+        theta, omega = x[:, :n] @ S.T, x[:, n:] @ S.T
+        diff = theta[:, :, None] - theta[:, None, :]
+        Lc, Ls = self.L * np.cos(diff), self.L * np.sin(diff)
+        M = S.T @ Lc @ S
+        velocity = np.einsum("kab,kb->ka", Ls, omega**2)
+        rhs = (self.g * np.sin(theta) - velocity) @ S + u @ self.B.T
+        return theta, omega, Lc, Ls, M, rhs
+
+    def dynamics(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """xdot (B, 2n) at x (B, 2n), u (B, n_u)."""
+        _, _, _, _, M, rhs = self._terms(x, u)
+        return np.concatenate([x[:, self.n:], np.linalg.solve(M, rhs[..., None])[..., 0]], 1)
+
+    def dynamics_and_jacobians(self, x: np.ndarray, u: np.ndarray):
+        """(f (B, nx), df/dx (B, nx, nx), df/du (B, nx, nu))."""
+        n, S, nb = self.n, self.S, len(x)
+        theta, omega, Lc, Ls, M, rhs = self._terms(x, u)
+        vdot = np.linalg.solve(M, rhs[..., None])[..., 0]
+        accel, w2 = vdot @ S.T, omega**2
+        dM = Ls * accel[:, None, :] - _diag(np.einsum("kab,kb->ka", Ls, accel))
+        dc = _diag(np.einsum("kab,kb->ka", Lc, w2)) - Lc * w2[:, None, :]
+        dg = _diag(self.g * np.cos(theta))
+        d_q = S.T @ (dg - dc - dM) @ S
+        d_v = -S.T @ (2 * Ls * omega[:, None, :]) @ S
+        d_u = np.broadcast_to(self.B, (nb, n, self.nu))
+        dvdot = np.linalg.solve(M, np.concatenate([d_q, d_v, d_u], axis=2))
+        A = np.zeros((nb, 2 * n, 2 * n))
+        A[:, :n, n:] = np.eye(n)
+        A[:, n:] = dvdot[:, :, : 2 * n]
+        Bu = np.zeros((nb, 2 * n, self.nu))
+        Bu[:, n:] = dvdot[:, :, 2 * n:]
+        return np.concatenate([x[:, n:], vdot], 1), A, Bu
+
+
+def _diag(a: np.ndarray) -> np.ndarray:
+    """(B, n) -> (B, n, n) diagonal matrices."""
+    out = np.zeros(a.shape + a.shape[-1:])
+    idx = np.arange(a.shape[-1])
+    out[:, idx, idx] = a
+    return out
+
+
+def point_mass_dynamics(params: AcrobotParams, x, u) -> np.ndarray:
+    """xdot = f(x, u) at a batch of points (see :class:`PointMassModel`)."""
+    x, u = np.atleast_2d(x), np.atleast_2d(u)
+    return PointMassModel(params).dynamics(x, u)
+
+
+class HermiteSimpson:
+    """The transcription as a ``MathematicalProgram`` (see the module docstring).
+
+    Decision variables: ``X`` (knots, nx), ``U`` (knots, nu) and, for a free duration, the
+    common time step ``h`` (s). Boundary states, torque limits and the optional angle and
+    speed bounds are bounding boxes, as in the swing-up's ``DirectCollocation``.
+    """
+
+    def __init__(self, problem, knots: int):
+        p = problem.params
+        self.params, self.knots = p, knots
+        self.model = PointMassModel(p)
+        self.nx, self.nu = p.n_states, p.n_inputs
+        self.prog = prog = MathematicalProgram()
+        self.X = prog.NewContinuousVariables(knots, self.nx, "x")
+        self.U = prog.NewContinuousVariables(knots, self.nu, "u")
+        self.fixed_h = None
+        if problem.duration is not None:
+            self.fixed_h = problem.duration / (knots - 1)
+            self.h = None
+        else:
+            self.h = prog.NewContinuousVariables(1, "h")
+            prog.AddBoundingBoxConstraint(problem.min_duration / (knots - 1),
+                                          problem.max_duration / (knots - 1), self.h)
+        self._vars = np.concatenate([self.X.ravel(), self.U.ravel(),
+                                     [] if self.h is None else self.h])
+        self._add_bounds(problem)
+        self._add_defects()
+        self._add_cost(problem)
+
+    # ------------------------------------------------------------------ building
+    def _add_bounds(self, problem) -> None:
+        prog, p, n = self.prog, self.params, self.params.n_links
+        prog.AddBoundingBoxConstraint(problem.x_start, problem.x_start, self.X[0])
+        prog.AddBoundingBoxConstraint(problem.x_goal, problem.x_goal, self.X[-1])
+        if p.torque_limit is not None:
+            prog.AddBoundingBoxConstraint(-p.torque_limit, p.torque_limit, self.U.ravel())
+        if problem.angle_bound is not None and n > 1:
+            prog.AddBoundingBoxConstraint(-problem.angle_bound, problem.angle_bound,
+                                          self.X[:, 1:n].ravel())
+        if problem.speed_bound is not None:
+            prog.AddBoundingBoxConstraint(-problem.speed_bound, problem.speed_bound,
+                                          self.X[:, n:].ravel())
+
+    def _index(self):
+        """Column indices in the binding's variable vector, per segment."""
+        K, nx, nu = self.knots, self.nx, self.nu
+        ix = np.arange(K * nx).reshape(K, nx)
+        iu = K * nx + np.arange(K * nu).reshape(K, nu)
+        return ix, iu, K * (nx + nu)  # the last: the column of h, when free
+
+    def _add_defects(self) -> None:
+        K, nx = self.knots, self.nx
+        m = (K - 1) * nx
+        ix, iu, ih = self._index()
+        cols = np.concatenate([ix[:-1], ix[1:], iu[:-1], iu[1:]], axis=1)  # (K-1, 2nx+2nu)
+        if self.h is not None:
+            cols = np.concatenate([cols, np.full((K - 1, 1), ih)], axis=1)
+        rows = np.arange(m).reshape(K - 1, nx)
+        pattern = [(int(r), int(c)) for k in range(K - 1) for r in rows[k] for c in cols[k]]
+        constraint = self.prog.AddConstraint(self._evaluate, np.zeros(m), np.zeros(m),
+                                             self._vars, "collocation").evaluator()
+        constraint.SetGradientSparsityPattern(pattern)
+
+    def _add_cost(self, problem) -> None:
+        K, nu = self.knots, self.nu
+        w = np.ones(K)
+        w[[0, -1]] = 0.5
+        self._weights = w
+        if self.h is None:  # fixed steps: a plain quadratic, exact gradients
+            Q = 2 * self.fixed_h * np.kron(np.diag(w), np.eye(nu))
+            self.prog.AddQuadraticCost(Q, np.zeros(K * nu), self.U.ravel(), is_convex=True)
+        else:
+            self.prog.AddCost(self._free_time_cost, np.concatenate([self.U.ravel(), self.h]))
+            if problem.duration_weight > 0:
+                self.prog.AddLinearCost([problem.duration_weight * (K - 1)], 0.0, self.h)
+
+    # ------------------------------------------------------------------ evaluation
+    def _split(self, z: np.ndarray):
+        K, nx, nu = self.knots, self.nx, self.nu
+        X = z[: K * nx].reshape(K, nx)
+        U = z[K * nx: K * (nx + nu)].reshape(K, nu)
+        h = self.fixed_h if self.h is None else z[-1]
+        return X, U, h
+
+    def defects(self, z: np.ndarray, jacobian: bool = False):
+        """Defects (segment-major, (K-1)*nx) at ``z``; with ``jacobian`` also d/dz (dense)."""
+        X, U, h = self._split(z)
+        model = self.model
+        if jacobian:
+            f, A, Bu = model.dynamics_and_jacobians(X, U)
+        else:
+            f = model.dynamics(X, U)
+        x0, x1, f0, f1 = X[:-1], X[1:], f[:-1], f[1:]
+        xc = 0.5 * (x0 + x1) + h / 8 * (f0 - f1)
+        uc = 0.5 * (U[:-1] + U[1:])
+        xdc = 1.5 / h * (x1 - x0) - 0.25 * (f0 + f1)
+        if not jacobian:
+            return (xdc - model.dynamics(xc, uc)).ravel()
+        fc, Ac, Bc = model.dynamics_and_jacobians(xc, uc)
+        d = (xdc - fc).ravel()
+        return d, self._jacobian(h, x0, x1, f0, f1, A, Bu, Ac, Bc)
+
+    def _jacobian(self, h, x0, x1, f0, f1, A, Bu, Ac, Bc) -> np.ndarray:
+        K, nx = self.knots, self.nx
+        eye = np.eye(nx)
+        A0, A1, B0, B1 = A[:-1], A[1:], Bu[:-1], Bu[1:]
+        d_x0 = -1.5 / h * eye - 0.25 * A0 - Ac @ (0.5 * eye + h / 8 * A0)
+        d_x1 = 1.5 / h * eye - 0.25 * A1 - Ac @ (0.5 * eye - h / 8 * A1)
+        d_u0 = -0.25 * B0 - h / 8 * Ac @ B0 - 0.5 * Bc
+        d_u1 = -0.25 * B1 + h / 8 * Ac @ B1 - 0.5 * Bc
+        ix, iu, ih = self._index()
+        J = np.zeros(((K - 1) * nx, len(self._vars)))
+        rows = np.arange((K - 1) * nx).reshape(K - 1, nx)
+        for block, cols in ((d_x0, ix[:-1]), (d_x1, ix[1:]), (d_u0, iu[:-1]), (d_u1, iu[1:])):
+            J[rows[:, :, None], cols[:, None, :]] = block
+        if self.h is not None:
+            d_h = -1.5 / h**2 * (x1 - x0) - np.einsum("kab,kb->ka", Ac, f0 - f1) / 8
+            J[rows, ih] = d_h
+        return J
+
+    def _evaluate(self, z):
+        if z.dtype != object:
+            return self.defects(z)
+        value, dz = ExtractValue(z).ravel(), ExtractGradient(z)
+        d, J = self.defects(value, jacobian=True)
+        if not (dz.shape[0] == dz.shape[1] and np.array_equal(dz, np.eye(dz.shape[0]))):
+            J = J @ dz
+        return InitializeAutoDiff(d, J).ravel()
+
+    def _free_time_cost(self, z):
+        nu, w = self.nu, self._weights
+        if z.dtype != object:
+            U, h = z[:-1].reshape(-1, nu), z[-1]
+            return h * np.sum(w * np.sum(U**2, axis=1))
+        value, dz = ExtractValue(z).ravel(), ExtractGradient(z)
+        U, h = value[:-1].reshape(-1, nu), value[-1]
+        e = np.sum(w * np.sum(U**2, axis=1))
+        grad = np.concatenate([(2 * h * w[:, None] * U).ravel(), [e]])
+        return InitializeAutoDiff(np.array([h * e]), (grad @ dz)[None, :])[0, 0]
+
+    # ------------------------------------------------------------------ guesses, answers
+    def set_initial_trajectory(self, x_traj: PiecewisePolynomial,
+                               u_traj: PiecewisePolynomial | None) -> None:
+        """Sample the guess at the knots over the guess's own time span."""
+        t = np.linspace(x_traj.start_time(), x_traj.end_time(), self.knots)
+        self.prog.SetInitialGuess(self.X, np.column_stack([x_traj.value(ti) for ti in t]).T)
+        if u_traj is not None and u_traj.get_number_of_segments() > 0:
+            U = np.column_stack([u_traj.value(ti) for ti in t]).T
+        else:
+            U = np.zeros((self.knots, self.nu))
+        self.prog.SetInitialGuess(self.U, U)
+        if self.h is not None:
+            self.prog.SetInitialGuess(self.h, [(t[-1] - t[0]) / (self.knots - 1)])
+
+    def sample_times(self, result) -> np.ndarray:
+        h = self.fixed_h if self.h is None else float(result.GetSolution(self.h)[0])
+        return h * np.arange(self.knots)
+
+    def samples(self, result):
+        """(t (K,), X (K, nx), U (K, nu)) of a solution."""
+        K = self.knots
+        return (self.sample_times(result), np.reshape(result.GetSolution(self.X), (K, self.nx)),
+                np.reshape(result.GetSolution(self.U), (K, self.nu)))
+
+    def reconstruct(self, result):
+        """(x_traj, u_traj) of a solution (see :func:`hermite_trajectories`)."""
+        return hermite_trajectories(self.params, *self.samples(result))
+
+
+def hermite_trajectories(params: AcrobotParams, t: np.ndarray, x: np.ndarray, u: np.ndarray):
+    """Knots -> (cubic Hermite x(t) with slopes f(x_k, u_k), first-order-hold u(t)),
+    the reconstruction ``DirectCollocation`` uses. ``t`` (K,), ``x`` (K, nx), ``u`` (K, nu)."""
+    xdot = PointMassModel(params).dynamics(x, u)
+    return (PiecewisePolynomial.CubicHermite(t, x.T, xdot.T),
+            PiecewisePolynomial.FirstOrderHold(t, u.T))

@@ -1,0 +1,134 @@
+"""The NumPy transcription equals Drake's DirectCollocation on the plant, derivatives included."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from pydrake.autodiffutils import ExtractGradient, InitializeAutoDiff
+
+from drake_acrobot import AcrobotParams, default_params
+from drake_acrobot import equations as eq
+from drake_acrobot.plant import load_acrobot
+from drake_acrobot.swingup import SwingUpProblem, _build
+from drake_acrobot.transcription import HermiteSimpson, PointMassModel, hermite_trajectories
+
+
+def _random_params(n, rng, **kwargs):
+    return AcrobotParams(masses=rng.uniform(0.3, 3.0, n).tolist(),
+                         lengths=rng.uniform(0.3, 2.0, n).tolist(), **kwargs)
+
+
+def _problem(params, knots=7, free=False):
+    if free:
+        return SwingUpProblem(params, knots=knots, duration=None, min_duration=2.0,
+                              max_duration=6.0)
+    return SwingUpProblem(params, knots=knots)
+
+
+@pytest.mark.parametrize("n", [2, 3])
+def test_dynamics_equal_the_hand_derived_equations_and_the_plant(n):
+    rng = np.random.default_rng(n)
+    for actuated in (None, (1,) if n == 2 else (1, 3)):
+        p = _random_params(n, rng, actuated_joints=actuated)
+        x, u = rng.normal(0, 2, (30, 2 * n)), rng.normal(0, 5, (30, p.n_inputs))
+        got = PointMassModel(p).dynamics(x, u)
+        want = np.array([eq.dynamics(p, xi, ui) for xi, ui in zip(x, u, strict=True)])
+        assert np.max(np.abs(got - want)) < 1e-10 * max(1.0, np.max(np.abs(want)))
+        plant = load_acrobot(params=p).plant
+        context = plant.CreateDefaultContext()
+        for xi, ui, fi in zip(x[:5], u[:5], got[:5], strict=True):
+            context.SetContinuousState(xi)
+            plant.get_actuation_input_port().FixValue(context, ui)
+            assert np.allclose(plant.EvalTimeDerivatives(context).CopyToVector(), fi,
+                               rtol=1e-10, atol=1e-10)
+
+
+@pytest.mark.parametrize("n", [2, 3])
+def test_analytic_jacobians_equal_the_complex_step(n):
+    rng = np.random.default_rng(10 + n)
+    p = _random_params(n, rng)
+    model = PointMassModel(p)
+    x, u = rng.normal(0, 2, (20, 2 * n)), rng.normal(0, 5, (20, p.n_inputs))
+    f, A, B = model.dynamics_and_jacobians(x, u)
+    assert np.allclose(f, model.dynamics(x, u), rtol=0, atol=1e-12)
+    step = 1e-30
+    for j in range(2 * n + p.n_inputs):
+        dz = np.zeros(2 * n + p.n_inputs, dtype=complex)
+        dz[j] = 1j * step
+        column = model.dynamics(x + dz[: 2 * n], u + dz[2 * n:]).imag / step
+        want = A[:, :, j] if j < 2 * n else B[:, :, j - 2 * n]
+        assert np.max(np.abs(column - want)) < 1e-9 * max(1.0, np.max(np.abs(want)))
+
+
+@pytest.mark.parametrize("n", [2, 3])
+def test_defects_equal_direct_collocation_on_the_plant(n):
+    # At random points the NumPy defects are DirectCollocation's collocation constraints.
+    # Inputs stay within the limit: the plant clamps actuation to the URDF's effort limit.
+    rng = np.random.default_rng(20 + n)
+    problem = _problem(_random_params(n, rng, torque_limit=10.0), knots=7)
+    plant = load_acrobot(params=problem.params).plant
+    dircol, prog = _build(problem, 7, plant, plant.CreateDefaultContext(),
+                          plant.get_actuation_input_port().get_index())
+    ours = HermiteSimpson(problem, 7)
+    X, U = rng.normal(0, 2, (7, 2 * n)), rng.uniform(-10, 10, (7, n - 1))
+    z = np.zeros(prog.num_vars())
+    for k in range(7):
+        for var, value in [*zip(dircol.state(k), X[k]), *zip(dircol.input(k), U[k])]:
+            z[prog.FindDecisionVariableIndex(var)] = value
+    for k in range(6):
+        z[prog.FindDecisionVariableIndex(dircol.time_step(k)[0])] = problem.duration / 6
+    drake = np.concatenate([prog.EvalBinding(b, z) for b in prog.generic_constraints()])
+    mine = ours.defects(np.concatenate([X.ravel(), U.ravel()]))
+    assert np.max(np.abs(drake - mine)) < 1e-10 * np.max(np.abs(drake))
+
+
+@pytest.mark.parametrize("free", [False, True])
+def test_defect_jacobian_and_autodiff_path_match_finite_differences(free):
+    rng = np.random.default_rng(3)
+    program = HermiteSimpson(_problem(default_params(3), knots=6, free=free), 6)
+    binding = [b for b in program.prog.GetAllConstraints()
+               if b.evaluator().get_description() == "collocation"][0]
+    z = rng.normal(size=binding.variables().size)
+    if free:
+        z[-1] = 0.5  # h, s
+    d, J = program.defects(z, jacobian=True)
+    numeric = np.empty_like(J)
+    for i in range(len(z)):
+        e = np.zeros_like(z)
+        e[i] = 1e-6
+        numeric[:, i] = (program.defects(z + e) - program.defects(z - e)) / 2e-6
+    assert np.max(np.abs(J - numeric)) < 1e-6 * np.max(np.abs(J))
+    # Drake's solvers call the constraint with autodiff; a non-identity seed is chained.
+    assert np.allclose(ExtractGradient(binding.evaluator().Eval(InitializeAutoDiff(z))), J)
+    seed = rng.normal(size=(len(z), 3))
+    chained = binding.evaluator().Eval(InitializeAutoDiff(z, seed))
+    assert np.allclose(ExtractGradient(chained), J @ seed)
+    assert np.allclose(binding.evaluator().Eval(z), d)
+
+
+def test_effort_cost_is_the_trapezoid_integral_for_fixed_and_free_duration():
+    rng = np.random.default_rng(4)
+    U = rng.normal(0, 5, (9, 1))
+    w = np.full(9, 1.0)
+    w[[0, -1]] = 0.5
+    for free, h in ((False, 4.0 / 8), (True, 0.37)):
+        program = HermiteSimpson(_problem(default_params(2), knots=9, free=free), 9)
+        prog = program.prog
+        z = np.zeros(prog.num_vars())
+        z[[prog.FindDecisionVariableIndex(v) for v in program.U.ravel()]] = U.ravel()
+        if free:
+            z[prog.FindDecisionVariableIndex(program.h[0])] = h
+        cost = sum(prog.EvalBinding(b, z)[0] for b in prog.GetAllCosts())
+        assert cost == pytest.approx(h * np.sum(w * U[:, 0] ** 2), rel=1e-12)
+
+
+def test_reconstruction_interpolates_the_knots_with_the_dynamics_as_slopes():
+    p = default_params(2)
+    rng = np.random.default_rng(6)
+    t = np.linspace(0, 2, 5)
+    x, u = rng.normal(size=(5, 4)), rng.normal(size=(5, 1))
+    x_traj, u_traj = hermite_trajectories(p, t, x, u)
+    for k in range(5):
+        assert np.allclose(x_traj.value(t[k]).ravel(), x[k])
+        assert np.allclose(x_traj.EvalDerivative(t[k], 1).ravel(), eq.dynamics(p, x[k], u[k]))
+    assert u_traj.value(0.25)[0, 0] == pytest.approx(0.5 * (u[0, 0] + u[1, 0]))
