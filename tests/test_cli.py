@@ -91,7 +91,7 @@ def test_swingup_writes_every_file(swingup_dir):
 def test_swingup_result_json_fields(swingup_dir):
     result = json.loads((swingup_dir / "result.json").read_text())
     for key in ("params", "problem", "solver", "status", "success", "cost", "duration_s", "knots",
-                "solve_time_s", "iterations", "boundary_error", "dynamics_error_max",
+                "solve_time_s", "iterations", "evaluations", "boundary_error", "dynamics_error_max",
                 "knot_integration_error", "replay_final_error", "replay_drift_time_s"):
         assert key in result, key
     assert result["success"] is True and result["solver"] == "snopt" and result["knots"] == 11

@@ -73,7 +73,8 @@ def test_defects_equal_direct_collocation_on_the_plant(n):
     X, U = rng.normal(0, 2, (7, 2 * n)), rng.uniform(-10, 10, (7, n - 1))
     z = np.zeros(prog.num_vars())
     for k in range(7):
-        for var, value in [*zip(dircol.state(k), X[k]), *zip(dircol.input(k), U[k])]:
+        for var, value in [*zip(dircol.state(k), X[k], strict=True),
+                           *zip(dircol.input(k), U[k], strict=True)]:
             z[prog.FindDecisionVariableIndex(var)] = value
     for k in range(6):
         z[prog.FindDecisionVariableIndex(dircol.time_step(k)[0])] = problem.duration / 6
