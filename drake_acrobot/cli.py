@@ -150,10 +150,14 @@ def cmd_swingup(args) -> int:
     from .export import swingup_summary
     from .pipeline import run_swingup
     from .solvers import resolve_solver
+    from .strategy import Strategy
 
     params = params_from_args(args)
     problem = problem_from_args(args, params)
     solver = resolve_solver(args.solver)
+    strategy = Strategy(mesh_tolerance=args.mesh_tolerance, workers=args.workers)
+    if strategy.mesh_tolerance is not None and problem.duration is None:
+        raise AcrobotError("--mesh-tolerance needs a fixed duration (drop --min/--max-duration)")
     if not (args.extra_time >= 0 and args.upright_tolerance > 0):
         raise AcrobotError("--extra-time must be >= 0 and --upright-tolerance > 0")
     out = Path(args.out)
@@ -161,7 +165,7 @@ def cmd_swingup(args) -> int:
         raise AcrobotError(f"--out {out} exists and is not a folder")
     progress(f"planning the {params.n_links}-link swing-up: {problem.knots} knots, "
              f"solver {solver}")
-    run = run_swingup(problem, solver=solver, out=out, track=args.track,
+    run = run_swingup(problem, solver=solver, strategy=strategy, out=out, track=args.track,
                       extra_time=args.extra_time, upright_tolerance=args.upright_tolerance,
                       animation=not args.no_animation, progress=progress)
     plan = run.plan
@@ -244,6 +248,11 @@ def build_parser() -> argparse.ArgumentParser:
                    help="cost per second of duration (free duration only)")
     p.add_argument("--angle-bound", type=float, help="|q2..qn| bound, rad")
     p.add_argument("--speed-bound", type=float, help="|v| bound, rad/s")
+    p.add_argument("--mesh-tolerance", type=float,
+                   help="move the knots until each segment, integrated on its own, lands "
+                        "within this of the next knot (rad, rad/s; fixed duration; slower)")
+    p.add_argument("--workers", type=int,
+                   help="processes for the multi-start (default: one per core)")
     p.add_argument("--no-animation", action="store_true",
                    help="skip animation.gif/.mp4 and meshcat.html")
     p.add_argument("--track", action="store_true",

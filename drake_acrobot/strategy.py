@@ -84,6 +84,11 @@ class Strategy:
         quadratic_cost: fixed duration: the plant's effort cost as plain quadratics.
         workers: processes for the starts; None: one per available core (at most
             ``seed_starts``); 1: all in this process. Results do not depend on it.
+        mesh_tolerance: None (default): the uniform grid. Else, rad and rad/s: move the
+            knots (same number, fixed duration only) until every segment, integrated
+            independently from its first knot, lands within this of the next knot
+            (:func:`equidistribute`), for at most ``mesh_rounds`` re-solves.
+        mesh_rounds: cap on those re-solves.
     """
 
     seed_knots: int = 11
@@ -97,6 +102,8 @@ class Strategy:
     use_seed: bool = True
     quadratic_cost: bool = True
     workers: int | None = None
+    mesh_tolerance: float | None = None
+    mesh_rounds: int = 4
 
     def __post_init__(self) -> None:
         for name in ("seed_knots", "seed_starts", "refine_max_iterations", "max_iterations"):
@@ -104,6 +111,14 @@ class Strategy:
             if not isinstance(value, int) or value < (3 if name == "seed_knots" else 1):
                 raise ProblemError(f"Strategy.{name} must be a positive integer"
                                    f"{' >= 3' if name == 'seed_knots' else ''}, got {value!r}")
+        if self.mesh_tolerance is not None and not (isinstance(self.mesh_tolerance, int | float)
+                                                    and math.isfinite(self.mesh_tolerance)
+                                                    and self.mesh_tolerance > 0):
+            raise ProblemError(f"Strategy.mesh_tolerance must be None or finite and > 0, "
+                               f"got {self.mesh_tolerance!r}")
+        if not isinstance(self.mesh_rounds, int) or self.mesh_rounds < 1:
+            raise ProblemError(f"Strategy.mesh_rounds must be an integer >= 1, "
+                               f"got {self.mesh_rounds!r}")
         if self.workers is not None and (not isinstance(self.workers, int) or self.workers < 1):
             raise ProblemError(f"Strategy.workers must be None or an integer >= 1, "
                                f"got {self.workers!r}")
@@ -166,6 +181,23 @@ def knot_schedule(seed_knots: int, knots: int) -> list[int]:
         stages.append(k)
         k = 2 * k - 1
     return stages + [knots]
+
+
+def equidistribute(t: np.ndarray, errors: np.ndarray, floor: float = 0.2) -> np.ndarray:
+    """New knot times (same count and ends) that share the segment errors out evenly.
+
+    Hermite-Simpson's error over a segment of length h grows like ``C h^5``; with ``C``
+    estimated per segment from ``errors`` (:func:`~drake_acrobot.swingup.knot_integration_errors`),
+    the knot density ``C^(1/5)`` (floored at ``floor`` times its peak, so no stretch
+    empties) is integrated and inverted at equal steps.
+    """
+    h = np.diff(t)
+    density = np.maximum(np.asarray(errors, dtype=float), 1e-300) ** 0.2 / h
+    density = np.maximum(density, floor * density.max())
+    mass = np.concatenate([[0.0], np.cumsum(density * h)])
+    new = np.interp(np.linspace(0.0, mass[-1], len(t)), mass, t)
+    new[0], new[-1] = t[0], t[-1]
+    return new
 
 
 @dataclass(frozen=True)

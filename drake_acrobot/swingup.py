@@ -34,10 +34,11 @@ from .strategy import (
     PLAIN,
     StageReport,
     Strategy,
+    equidistribute,
     run_paths,
     seed_guesses,
 )
-from .transcription import hermite_trajectories
+from .transcription import HermiteSimpson, hermite_trajectories
 
 __all__ = [
     "DEFAULT_STRATEGY", "PLAIN", "StageReport", "Strategy", "SwingUpProblem", "SwingUpResult",
@@ -177,10 +178,16 @@ class SwingUpResult:
 
 
 def _build(problem: SwingUpProblem, knots: int, system, context, input_port_index,
-           quadratic_cost: bool = True):
-    """DirectCollocation with boundary states, limits and cost; returns (dircol, prog)."""
+           quadratic_cost: bool = True, times: np.ndarray | None = None):
+    """DirectCollocation with boundary states, limits and cost; returns (dircol, prog).
+
+    ``times`` (optional, fixed duration): the knot times of a non-uniform fixed grid, s.
+    """
     p = problem.params
-    if problem.duration is not None:
+    steps = None if times is None else np.diff(times)
+    if steps is not None:
+        dt_min, dt_max = float(np.min(steps)), float(np.max(steps))
+    elif problem.duration is not None:
         dt_min = dt_max = problem.duration / (knots - 1)
     else:
         dt_min, dt_max = problem.min_duration / (knots - 1), problem.max_duration / (knots - 1)
@@ -189,7 +196,10 @@ def _build(problem: SwingUpProblem, knots: int, system, context, input_port_inde
         maximum_time_step=dt_max, input_port_index=input_port_index,
     )
     prog = dircol.prog()
-    if problem.duration is None:
+    if steps is not None:
+        for k, h in enumerate(steps):
+            prog.AddBoundingBoxConstraint(h, h, dircol.time_step(k))
+    elif problem.duration is None:
         dircol.AddEqualTimeIntervalsConstraints()
         dircol.AddDurationBounds(problem.min_duration, problem.max_duration)
     prog.AddBoundingBoxConstraint(problem.x_start, problem.x_start, dircol.initial_state())
@@ -206,13 +216,14 @@ def _build(problem: SwingUpProblem, knots: int, system, context, input_port_inde
         if problem.speed_bound is not None:
             b = np.full(n, problem.speed_bound)
             prog.AddBoundingBoxConstraint(-b, b, x[n:])
-    _add_effort_cost(problem, dircol, prog, knots, quadratic_cost)
+    _add_effort_cost(problem, dircol, prog, knots, quadratic_cost, steps)
     if problem.duration_weight > 0:
         dircol.AddFinalCost(problem.duration_weight * dircol.time()[0])
     return dircol, prog
 
 
-def _add_effort_cost(problem: SwingUpProblem, dircol, prog, knots: int, quadratic: bool) -> None:
+def _add_effort_cost(problem: SwingUpProblem, dircol, prog, knots: int, quadratic: bool,
+                     steps: np.ndarray | None = None) -> None:
     """integral u^T u dt by the trapezoid rule, as ``DirectCollocation.AddRunningCost`` does.
 
     With a fixed duration the time steps are constants, so the cost is a plain quadratic in
@@ -224,23 +235,34 @@ def _add_effort_cost(problem: SwingUpProblem, dircol, prog, knots: int, quadrati
         u = dircol.input()
         dircol.AddRunningCost(sum(ui * ui for ui in u))
         return
-    h = problem.duration / (knots - 1)
+    if steps is None:
+        steps = np.full(knots - 1, problem.duration / (knots - 1))
+    weights = np.zeros(knots)  # trapezoid: half of each adjacent step
+    weights[:-1] += steps / 2
+    weights[1:] += steps / 2
     nu = problem.params.n_inputs
     for k in range(knots):
-        w = h / 2 if k in (0, knots - 1) else h
-        prog.AddQuadraticCost(2 * w * np.eye(nu), np.zeros(nu), dircol.input(k), is_convex=True)
+        prog.AddQuadraticCost(2 * weights[k] * np.eye(nu), np.zeros(nu), dircol.input(k),
+                              is_convex=True)
 
 
 class _Dircol:
     """``DirectCollocation`` on the plant, with the interface of :class:`HermiteSimpson`."""
 
-    def __init__(self, dircol, prog, keep_alive=()):
-        self.dircol, self.prog = dircol, prog
+    def __init__(self, dircol, prog, keep_alive=(), times=None):
+        self.dircol, self.prog, self.times = dircol, prog, times
         self._keep_alive = keep_alive  # DirectCollocation holds plain pointers to these
 
     def set_initial_trajectory(self, x_traj, u_traj) -> None:
-        self.dircol.SetInitialTrajectory(
-            u_traj if u_traj is not None else PiecewisePolynomial(), x_traj)
+        d = self.dircol
+        d.SetInitialTrajectory(u_traj if u_traj is not None else PiecewisePolynomial(), x_traj)
+        if self.times is not None:  # Drake samples the guess on a uniform grid: resample
+            for k, tk in enumerate(self.times):
+                self.prog.SetInitialGuess(d.state(k), x_traj.value(tk).ravel())
+                if u_traj is not None:
+                    self.prog.SetInitialGuess(d.input(k), u_traj.value(tk).ravel())
+            for k, h in enumerate(np.diff(self.times)):
+                self.prog.SetInitialGuess(d.time_step(k), [h])
 
     def samples(self, result):
         d = self.dircol
@@ -252,13 +274,14 @@ class _Dircol:
 
 
 def _solve_on_plant(problem, strategy, name, knots, x_guess, u_guess, stage, max_iterations,
-                    progress, warm_start):
+                    progress, warm_start, times=None):
     """One DirectCollocation solve on the plant; returns (program, outcome, report)."""
     plant = load_acrobot(params=problem.params).plant
     context = plant.CreateDefaultContext()
     program = _Dircol(*_build(problem, knots, plant, context,
                               plant.get_actuation_input_port().get_index(),
-                              strategy.quadratic_cost), keep_alive=(plant, context))
+                              strategy.quadratic_cost, times), keep_alive=(plant, context),
+                      times=times)
     program.set_initial_trajectory(x_guess, u_guess)
     heartbeat = None
     if progress is not None:
@@ -319,6 +342,9 @@ def plan_swingup(
         SolverUnavailableError: ``solver`` is unknown or not available.
     """
     name = resolve_solver(solver)
+    if strategy.mesh_tolerance is not None and (problem.duration is None or not strategy.use_seed):
+        raise ProblemError("mesh refinement (Strategy.mesh_tolerance) needs a fixed duration "
+                           "and the staged strategy")
     start = time.perf_counter()
     if not strategy.use_seed:
         x_line = seed_guesses(problem, problem.knots, 1)[0]
@@ -341,10 +367,14 @@ def _staged(problem, strategy, name, seeder, refiner, progress):
     stages = [report for path in paths for report in path.stages]
     complete = sorted((p for p in paths if p.complete), key=lambda p: (p.cost, p.start))
     for path in complete:
-        x_traj, u_traj = hermite_trajectories(problem.params, *path.samples)
+        samples, times = path.samples, None
+        if strategy.mesh_tolerance is not None:
+            samples, times, reports = _refine_mesh(problem, strategy, refiner, samples, progress)
+            stages.extend(reports)
+        x_traj, u_traj = hermite_trajectories(problem.params, *samples)
         program, out, report = _solve_on_plant(problem, strategy, name, problem.knots, x_traj,
                                                u_traj, "final", strategy.max_iterations,
-                                               progress, warm_start=True)
+                                               progress, warm_start=True, times=times)
         stages.append(report)
         if out.success:
             break
@@ -360,6 +390,41 @@ def _staged(problem, strategy, name, seeder, refiner, progress):
     trajectories = hermite_trajectories(problem.params, t, x, u) if finite else None
     return _Answer(t, x, u, trajectories, False, status, last.cost, last.iterations,
                    last.evaluations), tuple(stages)
+
+
+def _refine_mesh(problem, strategy, refiner, samples, progress):
+    """Move the knots until every segment integrates to within ``mesh_tolerance`` of the next
+    knot, or ``mesh_rounds`` re-solves are spent; a failed re-solve keeps the last mesh.
+
+    Returns ((t, x, u), times or None, stage reports)."""
+    p, knots = problem.params, problem.knots
+    t, x, u = samples
+    times, reports = None, []
+    for _ in range(strategy.mesh_rounds):
+        errors = knot_integration_errors(p, t, x, u)
+        if np.max(errors) <= strategy.mesh_tolerance:
+            break
+        new_times = equidistribute(t, errors)
+        program = HermiteSimpson(problem, knots, times=new_times)
+        program.set_initial_trajectory(*hermite_trajectories(p, t, x, u))
+        begin = time.perf_counter()
+        out = solve_program(program.prog, refiner,
+                            max_iterations=strategy.max_iterations,
+                            tolerance=strategy.tolerance)
+        candidate = program.samples(out.result)
+        finite = all(np.all(np.isfinite(a)) for a in candidate)
+        worst = float(np.max(knot_integration_errors(p, *candidate))) if finite else math.inf
+        report = StageReport("mesh", None, knots, refiner, "numpy", out.success and finite,
+                             f"{out.status}, worst segment error {worst:.2g}",
+                             float(out.result.get_optimal_cost()), time.perf_counter() - begin,
+                             out.iterations, out.evaluations)
+        reports.append(report)
+        if progress is not None:
+            progress(report.describe())
+        if not report.success:
+            break
+        (t, x, u), times = candidate, new_times
+    return (t, x, u), times, reports
 
 
 def dynamics_residuals(params: AcrobotParams, x_traj, u_traj, t_knots, fractions) -> np.ndarray:

@@ -29,6 +29,7 @@ from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoD
 from pydrake.solvers import MathematicalProgram
 from pydrake.trajectories import PiecewisePolynomial
 
+from .errors import ProblemError
 from .params import AcrobotParams
 
 
@@ -113,7 +114,7 @@ class HermiteSimpson:
     speed bounds are bounding boxes, as in the swing-up's ``DirectCollocation``.
     """
 
-    def __init__(self, problem, knots: int):
+    def __init__(self, problem, knots: int, times: np.ndarray | None = None):
         p = problem.params
         self.params, self.knots = p, knots
         self.model = PointMassModel(p)
@@ -121,11 +122,16 @@ class HermiteSimpson:
         self.prog = prog = MathematicalProgram()
         self.X = prog.NewContinuousVariables(knots, self.nx, "x")
         self.U = prog.NewContinuousVariables(knots, self.nu, "u")
-        self.fixed_h = None
-        if problem.duration is not None:
-            self.fixed_h = problem.duration / (knots - 1)
-            self.h = None
+        self.h = None
+        if times is not None:  # a fixed, possibly non-uniform grid
+            times = np.asarray(times, dtype=float)
+            if times.shape != (knots,) or times[0] != 0 or np.any(np.diff(times) <= 0):
+                raise ProblemError("times must increase strictly from 0, one per knot")
+            self.steps = np.diff(times)[:, None]  # (K-1, 1), s
+        elif problem.duration is not None:
+            self.steps = np.full((knots - 1, 1), problem.duration / (knots - 1))
         else:
+            self.steps = None
             self.h = prog.NewContinuousVariables(1, "h")
             prog.AddBoundingBoxConstraint(problem.min_duration / (knots - 1),
                                           problem.max_duration / (knots - 1), self.h)
@@ -174,8 +180,11 @@ class HermiteSimpson:
         w = np.ones(K)
         w[[0, -1]] = 0.5
         self._weights = w
-        if self.h is None:  # fixed steps: a plain quadratic, exact gradients
-            Q = 2 * self.fixed_h * np.kron(np.diag(w), np.eye(nu))
+        if self.steps is not None:  # fixed steps: a plain quadratic, exact gradients
+            trapezoid = np.zeros(K)
+            trapezoid[:-1] += self.steps[:, 0] / 2
+            trapezoid[1:] += self.steps[:, 0] / 2
+            Q = 2 * np.kron(np.diag(trapezoid), np.eye(nu))
             self.prog.AddQuadraticCost(Q, np.zeros(K * nu), self.U.ravel(), is_convex=True)
         else:
             self.prog.AddCost(self._free_time_cost, np.concatenate([self.U.ravel(), self.h]))
@@ -187,7 +196,7 @@ class HermiteSimpson:
         K, nx, nu = self.knots, self.nx, self.nu
         X = z[: K * nx].reshape(K, nx)
         U = z[K * nx: K * (nx + nu)].reshape(K, nu)
-        h = self.fixed_h if self.h is None else z[-1]
+        h = self.steps if self.h is None else z[-1]
         return X, U, h
 
     def defects(self, z: np.ndarray, jacobian: bool = False):
@@ -212,6 +221,7 @@ class HermiteSimpson:
         K, nx = self.knots, self.nx
         eye = np.eye(nx)
         A0, A1, B0, B1 = A[:-1], A[1:], Bu[:-1], Bu[1:]
+        h = h[:, :, None] if isinstance(h, np.ndarray) else h  # per segment: (K-1, 1, 1)
         d_x0 = -1.5 / h * eye - 0.25 * A0 - Ac @ (0.5 * eye + h / 8 * A0)
         d_x1 = 1.5 / h * eye - 0.25 * A1 - Ac @ (0.5 * eye - h / 8 * A1)
         d_u0 = -0.25 * B0 - h / 8 * Ac @ B0 - 0.5 * Bc
@@ -221,7 +231,7 @@ class HermiteSimpson:
         rows = np.arange((K - 1) * nx).reshape(K - 1, nx)
         for block, cols in ((d_x0, ix[:-1]), (d_x1, ix[1:]), (d_u0, iu[:-1]), (d_u1, iu[1:])):
             J[rows[:, :, None], cols[:, None, :]] = block
-        if self.h is not None:
+        if self.h is not None:  # h is the scalar time step here
             d_h = -1.5 / h**2 * (x1 - x0) - np.einsum("kab,kb->ka", Ac, f0 - f1) / 8
             J[rows, ih] = d_h
         return J
@@ -249,8 +259,13 @@ class HermiteSimpson:
     # ------------------------------------------------------------------ guesses, answers
     def set_initial_trajectory(self, x_traj: PiecewisePolynomial,
                                u_traj: PiecewisePolynomial | None) -> None:
-        """Sample the guess at the knots over the guess's own time span."""
-        t = np.linspace(x_traj.start_time(), x_traj.end_time(), self.knots)
+        """Sample the guess at the knots, the grid stretched to the guess's own time span."""
+        t0, t1 = x_traj.start_time(), x_traj.end_time()
+        if self.steps is not None:
+            grid = self.sample_times()
+            t = t0 + grid * (t1 - t0) / grid[-1]
+        else:
+            t = np.linspace(t0, t1, self.knots)
         self.prog.SetInitialGuess(self.X, np.column_stack([x_traj.value(ti) for ti in t]).T)
         if u_traj is not None and u_traj.get_number_of_segments() > 0:
             U = np.column_stack([u_traj.value(ti) for ti in t]).T
@@ -260,9 +275,11 @@ class HermiteSimpson:
         if self.h is not None:
             self.prog.SetInitialGuess(self.h, [(t[-1] - t[0]) / (self.knots - 1)])
 
-    def sample_times(self, result) -> np.ndarray:
-        h = self.fixed_h if self.h is None else float(result.GetSolution(self.h)[0])
-        return h * np.arange(self.knots)
+    def sample_times(self, result=None) -> np.ndarray:
+        """Knot times, s (a free duration needs the ``result``)."""
+        if self.steps is not None:
+            return np.concatenate([[0.0], np.cumsum(self.steps[:, 0])])
+        return float(result.GetSolution(self.h)[0]) * np.arange(self.knots)
 
     def samples(self, result):
         """(t (K,), X (K, nx), U (K, nu)) of a solution."""

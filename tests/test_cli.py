@@ -133,6 +133,10 @@ def test_swingup_failure_writes_only_the_result(capsys, tmp_path):
         (["--torque-limit", "-1"], "torque_limit must be finite and > 0"),
         (["--masses", "1", "0"], "masses[2] must be finite and > 0"),
         (["--links", "3", "--lengths", "1", "1"], "--lengths needs 3 values"),
+        (["--mesh-tolerance", "0"], "mesh_tolerance must be None or finite and > 0"),
+        (["--mesh-tolerance", "0.01", "--min-duration", "3", "--max-duration", "5"],
+         "--mesh-tolerance needs a fixed duration"),
+        (["--workers", "0"], "workers must be None or an integer >= 1"),
     ],
 )
 def test_swingup_bad_arguments_fail_before_solving(capsys, tmp_path, argv, words):

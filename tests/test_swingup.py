@@ -9,7 +9,7 @@ from drake_acrobot import AcrobotParams, ProblemError, SolverUnavailableError, d
 from drake_acrobot import equations as eq
 from drake_acrobot.simulate import integrate_rk4
 from drake_acrobot.solvers import available_solvers, resolve_solver
-from drake_acrobot.strategy import knot_schedule, usable_workers
+from drake_acrobot.strategy import equidistribute, knot_schedule, usable_workers
 from drake_acrobot.swingup import PLAIN, Strategy, SwingUpProblem, plan_swingup, seed_guesses
 
 # A small problem every solver handles in a few seconds: 2 links, 11 knots, 4 s, |u| <= 10.
@@ -106,6 +106,9 @@ def test_workers_fall_back_to_one_process_where_forking_is_unsafe(monkeypatch):
 @pytest.mark.parametrize("kwargs, words", [
     (dict(workers=0), "workers"), (dict(seed_starts=0), "seed_starts"),
     (dict(seed_knots=2), "seed_knots"), (dict(refine_max_iterations=0), "refine_max_iterations"),
+    (dict(mesh_tolerance=0.0), "mesh_tolerance"), (dict(mesh_tolerance=float("nan")),
+                                                   "mesh_tolerance"),
+    (dict(mesh_rounds=0), "mesh_rounds"),
 ])
 def test_bad_strategies(kwargs, words):
     with pytest.raises(ProblemError, match=words):
@@ -160,6 +163,37 @@ def test_unknown_solver():
     with pytest.raises(SolverUnavailableError):
         plan_swingup(SMALL, solver="knitro")
     assert resolve_solver("AUTO") == "snopt"
+
+
+def test_equidistribute_moves_knots_to_where_the_error_is():
+    t = np.linspace(0.0, 4.0, 11)
+    errors = np.full(10, 1e-8)
+    errors[6] = 1e-2
+    new = equidistribute(t, errors)
+    assert new[0] == 0.0 and new[-1] == 4.0 and len(new) == 11
+    assert np.all(np.diff(new) > 0)
+    assert np.sum((new > t[6]) & (new < t[7])) >= 3  # one segment of 10 gets 3+ new knots
+    smallest = np.argmin(np.diff(new))
+    assert t[6] - 1e-12 <= new[smallest] and new[smallest + 1] <= t[7] + 1e-12
+    assert np.allclose(equidistribute(t, np.full(10, 1e-3)), t)  # even errors: no change
+
+
+def test_mesh_refinement_brings_the_segment_errors_down():
+    problem = SwingUpProblem(default_params(2), knots=21)
+    uniform = plan_swingup(problem, solver="snopt", strategy=FAST)
+    meshed = plan_swingup(problem, solver="snopt",
+                          strategy=Strategy(seed_starts=3, mesh_tolerance=1e-2, mesh_rounds=3))
+    assert uniform.success and meshed.success, meshed.status
+    assert meshed.knot_integration_error < 0.2 * uniform.knot_integration_error
+    assert not np.allclose(np.diff(meshed.t), np.diff(meshed.t)[0])  # non-uniform knots
+    assert meshed.t[0] == 0.0 and meshed.t[-1] == pytest.approx(4.0)
+    assert any(s.stage == "mesh" for s in meshed.stages)
+    assert meshed.stages[-1].stage == "final" and meshed.boundary_error < 1e-6
+    assert meshed.dynamics_error_midpoint < 1e-5
+    with pytest.raises(ProblemError, match="fixed duration"):
+        free = SwingUpProblem(default_params(2), knots=11, duration=None, min_duration=3.0,
+                              max_duration=5.0)
+        plan_swingup(free, strategy=Strategy(mesh_tolerance=1e-2))
 
 
 def test_knot_schedule():

@@ -60,27 +60,37 @@ def test_analytic_jacobians_equal_the_complex_step(n):
         assert np.max(np.abs(column - want)) < 1e-9 * max(1.0, np.max(np.abs(want)))
 
 
-@pytest.mark.parametrize("n", [2, 3])
-def test_defects_equal_direct_collocation_on_the_plant(n):
-    # At random points the NumPy defects are DirectCollocation's collocation constraints.
-    # Inputs stay within the limit: the plant clamps actuation to the URDF's effort limit.
+@pytest.mark.parametrize("n, uniform", [(2, True), (3, True), (2, False), (3, False)])
+def test_defects_equal_direct_collocation_on_the_plant(n, uniform):
+    # At random points the NumPy defects are DirectCollocation's collocation constraints,
+    # on a uniform grid and on a non-uniform fixed one. Inputs stay within the limit: the
+    # plant clamps actuation to the URDF's effort limit.
     rng = np.random.default_rng(20 + n)
     problem = _problem(_random_params(n, rng, torque_limit=10.0), knots=7)
+    times = None if uniform else np.concatenate([[0], np.cumsum(rng.uniform(0.2, 1.0, 6))])
     plant = load_acrobot(params=problem.params).plant
     dircol, prog = _build(problem, 7, plant, plant.CreateDefaultContext(),
-                          plant.get_actuation_input_port().get_index())
-    ours = HermiteSimpson(problem, 7)
+                          plant.get_actuation_input_port().get_index(), times=times)
+    ours = HermiteSimpson(problem, 7, times=times)
     X, U = rng.normal(0, 2, (7, 2 * n)), rng.uniform(-10, 10, (7, n - 1))
     z = np.zeros(prog.num_vars())
     for k in range(7):
         for var, value in [*zip(dircol.state(k), X[k], strict=True),
                            *zip(dircol.input(k), U[k], strict=True)]:
             z[prog.FindDecisionVariableIndex(var)] = value
+    steps = np.full(6, problem.duration / 6) if uniform else np.diff(times)
     for k in range(6):
-        z[prog.FindDecisionVariableIndex(dircol.time_step(k)[0])] = problem.duration / 6
+        z[prog.FindDecisionVariableIndex(dircol.time_step(k)[0])] = steps[k]
     drake = np.concatenate([prog.EvalBinding(b, z) for b in prog.generic_constraints()])
     mine = ours.defects(np.concatenate([X.ravel(), U.ravel()]))
     assert np.max(np.abs(drake - mine)) < 1e-10 * np.max(np.abs(drake))
+    # ... and the two effort costs agree (trapezoid over the steps)
+    zu = np.zeros(ours.prog.num_vars())  # the program's own variable order
+    zu[[ours.prog.FindDecisionVariableIndex(v) for v in ours.X.ravel()]] = X.ravel()
+    zu[[ours.prog.FindDecisionVariableIndex(v) for v in ours.U.ravel()]] = U.ravel()
+    cost = lambda p, x: sum(p.EvalBinding(b, x)[0] for b in p.GetAllCosts())  # noqa: E731
+    assert cost(ours.prog, zu) == pytest.approx(cost(prog, z), rel=1e-12)
+    assert np.allclose(ours.sample_times(), np.concatenate([[0], np.cumsum(steps)]))
 
 
 @pytest.mark.parametrize("free", [False, True])
