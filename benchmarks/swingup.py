@@ -3,7 +3,8 @@
 For each link count, knot count and solver, in one run and interleaved repeat by repeat
 (so that the shared machine's noise hits every method alike):
 
-  (a) ``plan_swingup`` with the package's default strategy;
+  (a) ``plan_swingup`` with the package's default strategy (its starts on every core);
+  (a1) the same in one process (``Strategy(workers=1)``: what one core gives);
   (b) plain ``DirectCollocation`` from a straight-line guess (``Strategy.PLAIN``), iteration-capped;
   (c) where ``casadi`` is installed (``pip install -e '.[bench]'``), the same Hermite-Simpson
       transcription in CasADi, solved by IPOPT with an exact Hessian from the straight line.
@@ -26,7 +27,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from drake_acrobot import default_params  # noqa: E402
-from drake_acrobot.swingup import PLAIN, SwingUpProblem, plan_swingup  # noqa: E402
+from drake_acrobot.swingup import PLAIN, Strategy, SwingUpProblem, plan_swingup  # noqa: E402
 
 try:
     from casadi_hs import solve_swingup_casadi  # noqa: E402
@@ -34,8 +35,8 @@ except ImportError:  # casadi is an optional bench extra
     solve_swingup_casadi = None
 
 
-def run_a(problem, solver):
-    plan = plan_swingup(problem, solver=solver)
+def run_a(problem, solver, workers=None):
+    plan = plan_swingup(problem, solver=solver, strategy=Strategy(workers=workers))
     return plan.success, plan.cost, plan.solve_time_s
 
 
@@ -69,33 +70,39 @@ def main(argv=None) -> int:
     parser.add_argument("--plain-max-iterations", type=int, default=500,
                         help="iteration cap for (b), so a wandering solve ends")
     parser.add_argument("--skip-plain", action="store_true")
+    parser.add_argument("--skip-serial", action="store_true", help="skip (a1)")
     args = parser.parse_args(argv)
     have_c = solve_swingup_casadi is not None
     print(f"# swing-up benchmark: repeats={args.repeats}, casadi {'yes' if have_c else 'no'}",
           flush=True)
-    header = (f"{'links':>5} {'knots':>5} {'solver':>6} | {'(a) s':>8} {'ok':>5} {'cost':>8} | "
-              f"{'(b) s':>8} {'ok':>5} {'cost':>8} | {'(c) s':>7} {'ok':>5} {'cost':>8} | "
-              f"{'b/a':>6} {'a/c':>6}")
+    header = (f"{'links':>5} {'knots':>5} {'solver':>6} | {'(a) s':>7} {'ok':>5} {'cost':>8} | "
+              f"{'(a1) s':>7} {'ok':>5} | "
+              f"{'(b) s':>7} {'ok':>5} {'cost':>8} | {'(c) s':>7} {'ok':>5} {'cost':>8} | "
+              f"{'b/a':>6} {'a/c':>6} {'a1/a':>5}")
     print(header)
     for n in args.links:
         for knots in args.knots:
             problem = SwingUpProblem(default_params(n), knots=knots, duration=4.0)
             c_samples = []
             for solver in args.solvers:
-                a, b = [], []
+                a, a1, b = [], [], []
                 for _ in range(args.repeats):
                     a.append(run_a(problem, solver))
+                    if not args.skip_serial:
+                        a1.append(run_a(problem, solver, workers=1))
                     if not args.skip_plain:
                         b.append(run_b(problem, solver, args.plain_max_iterations))
                     if have_c and len(c_samples) < args.repeats:
                         c_samples.append(run_c(problem))
                 ta, oka, na, ca = summarize(a)
+                t1, ok1, n1, _ = summarize(a1) if a1 else (float("nan"), 0, 0, float("nan"))
                 tb, okb, nb, cb = summarize(b) if b else (float("nan"), 0, 0, float("nan"))
                 tc, okc, nc, cc = summarize(c_samples) if c_samples else (float("nan"), 0, 0,
                                                                           float("nan"))
-                print(f"{n:>5} {knots:>5} {solver:>6} | {ta:>8.2f} {oka:>2}/{na:<2} {ca:>8.2f} | "
-                      f"{tb:>8.2f} {okb:>2}/{nb:<2} {cb:>8.2f} | {tc:>7.2f} {okc:>2}/{nc:<2} "
-                      f"{cc:>8.2f} | {tb / ta:>6.2f} {ta / tc:>6.1f}", flush=True)
+                print(f"{n:>5} {knots:>5} {solver:>6} | {ta:>7.2f} {oka:>2}/{na:<2} {ca:>8.2f} | "
+                      f"{t1:>7.2f} {ok1:>2}/{n1:<2} | "
+                      f"{tb:>7.2f} {okb:>2}/{nb:<2} {cb:>8.2f} | {tc:>7.2f} {okc:>2}/{nc:<2} "
+                      f"{cc:>8.2f} | {tb / ta:>6.2f} {ta / tc:>6.1f} {t1 / ta:>5.2f}", flush=True)
     return 0
 
 

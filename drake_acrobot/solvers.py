@@ -10,6 +10,7 @@ the program), whatever the solver.
 
 from __future__ import annotations
 
+import logging
 import re
 import tempfile
 import time
@@ -78,6 +79,9 @@ IPOPT_WARM_START = {"mu_strategy": "monotone", "mu_init": 1e-6, "bound_push": 1e
                     "bound_frac": 1e-8, "bound_mult_init_method": "mu-based"}
 
 
+NLOPT_WARM_XTOL = 1e-6
+
+
 def _options(name: str, log: Path, max_iterations: int, tolerance: float,
              warm_start: bool) -> SolverOptions:
     opts = SolverOptions()
@@ -101,7 +105,9 @@ def _options(name: str, log: Path, max_iterations: int, tolerance: float,
     elif name == "nlopt":
         opts.SetOption(sid, "max_eval", 50 * max_iterations)
         opts.SetOption(sid, "constraint_tol", tolerance)
-        opts.SetOption(sid, "xtol_rel", 1e-8)
+        # From an optimum, SLSQP creeps on for ~200 evaluations to a 1e-8 relative step
+        # (14 s for the 3-link final solve on the plant); 1e-6 stops it in about 6.
+        opts.SetOption(sid, "xtol_rel", NLOPT_WARM_XTOL if warm_start else 1e-8)
     return opts
 
 
@@ -118,6 +124,14 @@ def _iterations(name: str, log: Path) -> int | None:
     return int(found[-1]) if found else None
 
 
+class _IterationLimitFilter(logging.Filter):
+    """Drops Drake's warning that IPOPT hit its iteration cap: the outcome's status says
+    ``kIterationLimit`` already, and capped seeds are routine in the swing-up strategy."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        return "exceeding the maximum iteration limit" not in record.getMessage()
+
+
 SNOPT_CANNOT_IMPROVE = 41  # SNOPT's INFO 41: "current point cannot be improved"
 ACCEPT_TOLERANCE = 1e-6  # constraint tolerance for accepting SNOPT's INFO 41
 
@@ -131,7 +145,8 @@ def solve_program(
     """Solve ``prog`` from its initial guess with the solver ``name`` (already resolved).
 
     ``warm_start``: the initial guess is (nearly) optimal already; IPOPT then starts with
-    a tiny barrier parameter (``IPOPT_WARM_START``). SNOPT and NLopt need no such hint.
+    a tiny barrier parameter (``IPOPT_WARM_START``) and NLopt stops at a relative step of
+    ``NLOPT_WARM_XTOL``; SNOPT needs no such hint.
     ``heartbeat(evaluations, elapsed_s)`` is called at most every ``heartbeat_s`` seconds
     during the solve.
 
@@ -154,11 +169,16 @@ def solve_program(
                 heartbeat(count[0], now - begin)
 
     prog.AddVisualizationCallback(counted, prog.decision_variables())
-    with tempfile.TemporaryDirectory(prefix="drake_acrobot_solver_") as tmp:
-        log = Path(tmp) / f"{name}.log"
-        options = _options(name, log, max_iterations, tolerance, warm_start)
-        result = solver.Solve(prog, None, options)
-        iterations = _iterations(name, log)
+    quiet = _IterationLimitFilter()
+    logging.getLogger("drake").addFilter(quiet)
+    try:
+        with tempfile.TemporaryDirectory(prefix="drake_acrobot_solver_") as tmp:
+            log = Path(tmp) / f"{name}.log"
+            options = _options(name, log, max_iterations, tolerance, warm_start)
+            result = solver.Solve(prog, None, options)
+            iterations = _iterations(name, log)
+    finally:
+        logging.getLogger("drake").removeFilter(quiet)
     status = result.get_solution_result().name
     success = bool(result.is_success())
     if (name == "snopt" and not success

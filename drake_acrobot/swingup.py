@@ -394,22 +394,24 @@ def _staged(problem, strategy, name, seeder, refiner, progress):
 
 def _refine_mesh(problem, strategy, refiner, samples, progress):
     """Move the knots until every segment integrates to within ``mesh_tolerance`` of the next
-    knot, or ``mesh_rounds`` re-solves are spent; a failed re-solve keeps the last mesh.
+    knot, or ``mesh_rounds`` re-solves are spent. A failed re-solve ends the rounds; the mesh
+    with the smallest worst segment error is kept.
 
     Returns ((t, x, u), times or None, stage reports)."""
     p, knots = problem.params, problem.knots
-    t, x, u = samples
-    times, reports = None, []
+    current = samples
+    worst = float(np.max(knot_integration_errors(p, *current)))
+    best = (worst, current, None)
+    reports = []
     for _ in range(strategy.mesh_rounds):
-        errors = knot_integration_errors(p, t, x, u)
-        if np.max(errors) <= strategy.mesh_tolerance:
+        if worst <= strategy.mesh_tolerance:
             break
-        new_times = equidistribute(t, errors)
+        t, x, u = current
+        new_times = equidistribute(t, knot_integration_errors(p, t, x, u))
         program = HermiteSimpson(problem, knots, times=new_times)
         program.set_initial_trajectory(*hermite_trajectories(p, t, x, u))
         begin = time.perf_counter()
-        out = solve_program(program.prog, refiner,
-                            max_iterations=strategy.max_iterations,
+        out = solve_program(program.prog, refiner, max_iterations=strategy.max_iterations,
                             tolerance=strategy.tolerance)
         candidate = program.samples(out.result)
         finite = all(np.all(np.isfinite(a)) for a in candidate)
@@ -423,8 +425,10 @@ def _refine_mesh(problem, strategy, refiner, samples, progress):
             progress(report.describe())
         if not report.success:
             break
-        (t, x, u), times = candidate, new_times
-    return (t, x, u), times, reports
+        current = candidate
+        if worst < best[0]:
+            best = (worst, candidate, new_times)
+    return best[1], best[2], reports
 
 
 def dynamics_residuals(params: AcrobotParams, x_traj, u_traj, t_knots, fractions) -> np.ndarray:

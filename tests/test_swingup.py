@@ -254,3 +254,15 @@ def test_quadratic_effort_cost_equals_the_stock_running_cost():
                                                    for v in b.variables()]])[0]
                              for b in prog.GetAllCosts())
     assert total(quad) == pytest.approx(total(stock), rel=1e-12)
+
+
+def test_capped_ipopt_solves_do_not_log_drakes_iteration_warning(caplog):
+    import logging
+
+    before = list(logging.getLogger("drake").filters)
+    with caplog.at_level(logging.WARNING):
+        plan = plan_swingup(SMALL, solver="ipopt",
+                            strategy=Strategy(seed_starts=1, seed_max_iterations=3, workers=1))
+    assert "kIterationLimit" in plan.status  # the status tells it ...
+    assert not any("maximum iteration limit" in r.getMessage() for r in caplog.records)
+    assert logging.getLogger("drake").filters == before  # ... and the filter is gone after
