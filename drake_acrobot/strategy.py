@@ -13,7 +13,8 @@ costs differ several-fold. The strategy:
    NumPy, with the starts spread over the machine's cores (forked worker processes).
 2. *final*: the cheapest start that reached the requested grid is solved once more by
    the chosen solver, now by ``DirectCollocation`` on the URDF plant, from its (already
-   optimal) knots; if that fails, the next cheapest.
+   optimal) knots; if that fails, the next cheapest. If no start got there,
+   ``retry_starts`` further starts are tried first.
 
 Every start is carried to the requested grid because a coarse grid's cost predicts the
 fine grid's poorly (measured: the cheapest 11-knot seed is rarely the cheapest at 41
@@ -89,6 +90,8 @@ class Strategy:
             independently from its first knot, lands within this of the next knot
             (:func:`equidistribute`), for at most ``mesh_rounds`` re-solves.
         mesh_rounds: cap on those re-solves.
+        retry_starts: if no start reaches the requested grid, this many further starts
+            are tried before the plan is reported failed (0: none).
     """
 
     seed_knots: int = 11
@@ -104,6 +107,7 @@ class Strategy:
     workers: int | None = None
     mesh_tolerance: float | None = None
     mesh_rounds: int = 4
+    retry_starts: int = 12
 
     def __post_init__(self) -> None:
         for name in ("seed_knots", "seed_starts", "refine_max_iterations", "max_iterations"):
@@ -116,6 +120,9 @@ class Strategy:
                                                     and self.mesh_tolerance > 0):
             raise ProblemError(f"Strategy.mesh_tolerance must be None or finite and > 0, "
                                f"got {self.mesh_tolerance!r}")
+        if not isinstance(self.retry_starts, int) or self.retry_starts < 0:
+            raise ProblemError(f"Strategy.retry_starts must be an integer >= 0, "
+                               f"got {self.retry_starts!r}")
         if not isinstance(self.mesh_rounds, int) or self.mesh_rounds < 1:
             raise ProblemError(f"Strategy.mesh_rounds must be an integer >= 1, "
                                f"got {self.mesh_rounds!r}")
@@ -220,7 +227,7 @@ def run_path(problem, strategy: Strategy, start: int, seeder: str, refiner: str,
     """Seed start ``start`` on the coarse grid, then refine it up to ``problem.knots``."""
     n_links = problem.params.n_links
     schedule = knot_schedule(strategy.seed_knots, problem.knots)
-    x_guess = seed_guesses(problem, schedule[0], strategy.seed_starts, strategy.seed)[start]
+    x_guess = seed_guesses(problem, schedule[0], start + 1, strategy.seed)[start]
     u_guess = None
     if len(schedule) == 1:
         schedule = [schedule[0]] + schedule  # seed, then polish on the same grid
@@ -269,11 +276,12 @@ def usable_workers(strategy: Strategy) -> int:
 
 
 def run_paths(problem, strategy: Strategy, seeder: str, refiner: str,
-              say: Callable[[str], None] | None = None) -> list[Path]:
-    """Every start's path, in start order (in parallel where :func:`usable_workers` allows)."""
-    starts = range(strategy.seed_starts)
-    workers = usable_workers(strategy)
-    if workers == 1:
+              say: Callable[[str], None] | None = None, starts: range | None = None) -> list[Path]:
+    """Every start's path (``starts``: default the first ``seed_starts``), in start order,
+    in parallel where :func:`usable_workers` allows."""
+    starts = range(strategy.seed_starts) if starts is None else starts
+    workers = min(usable_workers(strategy), len(starts))
+    if workers <= 1:
         return [run_path(problem, strategy, j, seeder, refiner, say) for j in starts]
     jobs = [(problem, strategy, j, seeder, refiner) for j in starts]
     paths = []

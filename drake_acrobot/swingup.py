@@ -364,6 +364,13 @@ def plan_swingup(
 def _staged(problem, strategy, name, seeder, refiner, progress):
     """Every start's path, then the final solve on the plant from the cheapest complete one."""
     paths = run_paths(problem, strategy, seeder, refiner, progress)
+    if not any(p.complete for p in paths) and strategy.retry_starts > 0:
+        if progress is not None:
+            progress(f"no start reached {problem.knots} knots; trying {strategy.retry_starts} "
+                     f"more starts")
+        first = strategy.seed_starts
+        paths += run_paths(problem, strategy, seeder, refiner, progress,
+                           starts=range(first, first + strategy.retry_starts))
     stages = [report for path in paths for report in path.stages]
     complete = sorted((p for p in paths if p.complete), key=lambda p: (p.cost, p.start))
     for path in complete:
@@ -384,8 +391,10 @@ def _staged(problem, strategy, name, seeder, refiner, progress):
     best = max(paths, key=lambda p: (p.stages[-1].knots, len(p.stages), -p.stages[-1].cost))
     last = best.stages[-1]
     t, x, u = best.samples
-    status = (f"no start reached {problem.knots} knots; furthest: start {best.start + 1}, "
-              f"{last.stage} at {last.knots} knots by {last.solver}: {last.status}")
+    status = (f"no start reached {problem.knots} knots (the problem may be infeasible: a "
+              f"larger torque limit or duration helps); furthest of {len(paths)} starts: start "
+              f"{best.start + 1}, {last.stage} at {last.knots} knots by {last.solver}: "
+              f"{last.status}")
     finite = bool(np.all(np.isfinite(x)) and np.all(np.isfinite(u)))
     trajectories = hermite_trajectories(problem.params, t, x, u) if finite else None
     return _Answer(t, x, u, trajectories, False, status, last.cost, last.iterations,

@@ -108,7 +108,7 @@ def test_workers_fall_back_to_one_process_where_forking_is_unsafe(monkeypatch):
     (dict(seed_knots=2), "seed_knots"), (dict(refine_max_iterations=0), "refine_max_iterations"),
     (dict(mesh_tolerance=0.0), "mesh_tolerance"), (dict(mesh_tolerance=float("nan")),
                                                    "mesh_tolerance"),
-    (dict(mesh_rounds=0), "mesh_rounds"),
+    (dict(mesh_rounds=0), "mesh_rounds"), (dict(retry_starts=-1), "retry_starts"),
 ])
 def test_bad_strategies(kwargs, words):
     with pytest.raises(ProblemError, match=words):
@@ -266,3 +266,16 @@ def test_capped_ipopt_solves_do_not_log_drakes_iteration_warning(caplog):
     assert "kIterationLimit" in plan.status  # the status tells it ...
     assert not any("maximum iteration limit" in r.getMessage() for r in caplog.records)
     assert logging.getLogger("drake").filters == before  # ... and the filter is gone after
+
+
+def test_more_starts_are_tried_before_giving_up():
+    # The straight line alone (start 1) does not get there on the small problem; the retry does.
+    alone = plan_swingup(SMALL, solver="snopt", strategy=Strategy(seed_starts=1, retry_starts=0))
+    assert not alone.success and "may be infeasible" in alone.status
+    retried = plan_swingup(SMALL, solver="snopt",
+                           strategy=Strategy(seed_starts=1, retry_starts=3))
+    assert retried.success, retried.status
+    assert {s.start for s in retried.stages if s.start is not None} == {0, 1, 2, 3}
+    # the extra starts are the same guesses a larger first round would use
+    assert seed_guesses(SMALL, 11, 4)[3].value(1.0).tolist() == \
+        seed_guesses(SMALL, 11, 6)[3].value(1.0).tolist()
