@@ -267,12 +267,11 @@ def _run_path_job(args) -> Path:
 def usable_workers(strategy: Strategy) -> int:
     """Worker processes to use: 1 where forking is not safe (not Linux, other threads
     running, or inside a daemonic worker), else ``strategy.workers`` or one per core."""
-    wanted = strategy.workers or len(os.sched_getaffinity(0))
-    wanted = min(wanted, strategy.seed_starts)
-    if (wanted <= 1 or not sys.platform.startswith("linux") or threading.active_count() > 1
+    if (not sys.platform.startswith("linux") or threading.active_count() > 1
             or multiprocessing.current_process().daemon):
         return 1
-    return wanted
+    wanted = strategy.workers or len(os.sched_getaffinity(0))
+    return max(1, min(wanted, strategy.seed_starts))
 
 
 def run_paths(problem, strategy: Strategy, seeder: str, refiner: str,

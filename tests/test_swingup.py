@@ -279,3 +279,10 @@ def test_more_starts_are_tried_before_giving_up():
     # the extra starts are the same guesses a larger first round would use
     assert seed_guesses(SMALL, 11, 4)[3].value(1.0).tolist() == \
         seed_guesses(SMALL, 11, 6)[3].value(1.0).tolist()
+
+
+def test_no_workers_off_linux(monkeypatch):
+    import sys
+
+    monkeypatch.setattr(sys, "platform", "darwin")
+    assert usable_workers(Strategy(workers=2)) == 1
