@@ -409,14 +409,14 @@ def _refine_mesh(problem, strategy, refiner, samples, progress):
     Returns ((t, x, u), times or None, stage reports)."""
     p, knots = problem.params, problem.knots
     current = samples
-    worst = float(np.max(knot_integration_errors(p, *current)))
-    best = (worst, current, None)
+    errors = knot_integration_errors(p, *current)
+    best = (float(np.max(errors)), current, None)
     reports = []
     for _ in range(strategy.mesh_rounds):
-        if worst <= strategy.mesh_tolerance:
+        if np.max(errors) <= strategy.mesh_tolerance:
             break
         t, x, u = current
-        new_times = equidistribute(t, knot_integration_errors(p, t, x, u))
+        new_times = equidistribute(t, errors)
         program = HermiteSimpson(problem, knots, times=new_times)
         program.set_initial_trajectory(*hermite_trajectories(p, t, x, u))
         begin = time.perf_counter()
@@ -424,7 +424,8 @@ def _refine_mesh(problem, strategy, refiner, samples, progress):
                             tolerance=strategy.tolerance)
         candidate = program.samples(out.result)
         finite = all(np.all(np.isfinite(a)) for a in candidate)
-        worst = float(np.max(knot_integration_errors(p, *candidate))) if finite else math.inf
+        errors = knot_integration_errors(p, *candidate) if finite else np.array([math.inf])
+        worst = float(np.max(errors))
         report = StageReport("mesh", None, knots, refiner, "numpy", out.success and finite,
                              f"{out.status}, worst segment error {worst:.2g}",
                              float(out.result.get_optimal_cost()), time.perf_counter() - begin,
