@@ -17,7 +17,7 @@ segments, evaluated in a handful of NumPy calls, with exact derivatives by the c
 
 A free duration uses one time step ``h`` for every segment (Drake's
 ``AddEqualTimeIntervalsConstraints``). The dynamics are the point-mass model written in
-absolute link angles (:func:`point_mass_dynamics`); the tests check them against the
+absolute link angles (:class:`PointMassModel`); the tests check them against the
 hand-derived equations and the plant to rounding error. The strategy's final solve is
 always Drake's ``DirectCollocation`` on the plant.
 """
@@ -100,12 +100,6 @@ def _diag(a: np.ndarray) -> np.ndarray:
     return out
 
 
-def point_mass_dynamics(params: AcrobotParams, x, u) -> np.ndarray:
-    """xdot = f(x, u) at a batch of points (see :class:`PointMassModel`)."""
-    x, u = np.atleast_2d(x), np.atleast_2d(u)
-    return PointMassModel(params).dynamics(x, u)
-
-
 class HermiteSimpson:
     """The transcription as a ``MathematicalProgram`` (see the module docstring).
 
@@ -137,6 +131,12 @@ class HermiteSimpson:
                                           problem.max_duration / (knots - 1), self.h)
         self._vars = np.concatenate([self.X.ravel(), self.U.ravel(),
                                      [] if self.h is None else self.h])
+        # Columns of x_k, u_k (and h) in the binding's variable vector; defect rows per segment.
+        K, nx, nu = knots, self.nx, self.nu
+        self._ix = np.arange(K * nx).reshape(K, nx)
+        self._iu = K * nx + np.arange(K * nu).reshape(K, nu)
+        self._ih = K * (nx + nu)
+        self._rows = np.arange((K - 1) * nx).reshape(K - 1, nx)
         self._add_bounds(problem)
         self._add_defects()
         self._add_cost(problem)
@@ -155,21 +155,13 @@ class HermiteSimpson:
             prog.AddBoundingBoxConstraint(-problem.speed_bound, problem.speed_bound,
                                           self.X[:, n:].ravel())
 
-    def _index(self):
-        """Column indices in the binding's variable vector, per segment."""
-        K, nx, nu = self.knots, self.nx, self.nu
-        ix = np.arange(K * nx).reshape(K, nx)
-        iu = K * nx + np.arange(K * nu).reshape(K, nu)
-        return ix, iu, K * (nx + nu)  # the last: the column of h, when free
-
     def _add_defects(self) -> None:
         K, nx = self.knots, self.nx
         m = (K - 1) * nx
-        ix, iu, ih = self._index()
+        ix, iu, rows = self._ix, self._iu, self._rows
         cols = np.concatenate([ix[:-1], ix[1:], iu[:-1], iu[1:]], axis=1)  # (K-1, 2nx+2nu)
         if self.h is not None:
-            cols = np.concatenate([cols, np.full((K - 1, 1), ih)], axis=1)
-        rows = np.arange(m).reshape(K - 1, nx)
+            cols = np.concatenate([cols, np.full((K - 1, 1), self._ih)], axis=1)
         pattern = [(int(r), int(c)) for k in range(K - 1) for r in rows[k] for c in cols[k]]
         constraint = self.prog.AddConstraint(self._evaluate, np.zeros(m), np.zeros(m),
                                              self._vars, "collocation").evaluator()
@@ -226,14 +218,13 @@ class HermiteSimpson:
         d_x1 = 1.5 / h * eye - 0.25 * A1 - Ac @ (0.5 * eye - h / 8 * A1)
         d_u0 = -0.25 * B0 - h / 8 * Ac @ B0 - 0.5 * Bc
         d_u1 = -0.25 * B1 + h / 8 * Ac @ B1 - 0.5 * Bc
-        ix, iu, ih = self._index()
+        ix, iu, rows = self._ix, self._iu, self._rows
         J = np.zeros(((K - 1) * nx, len(self._vars)))
-        rows = np.arange((K - 1) * nx).reshape(K - 1, nx)
         for block, cols in ((d_x0, ix[:-1]), (d_x1, ix[1:]), (d_u0, iu[:-1]), (d_u1, iu[1:])):
             J[rows[:, :, None], cols[:, None, :]] = block
         if self.h is not None:  # h is the scalar time step here
             d_h = -1.5 / h**2 * (x1 - x0) - np.einsum("kab,kb->ka", Ac, f0 - f1) / 8
-            J[rows, ih] = d_h
+            J[rows, self._ih] = d_h
         return J
 
     def _evaluate(self, z):
