@@ -61,6 +61,16 @@ class StageReport:
     iterations: int | None
     evaluations: int
 
+    @classmethod
+    def of(cls, stage: str, start: int | None, knots: int, solver: str, model: str, out,
+           wall_s: float, *, finite: bool = True, note: str = "") -> StageReport:
+        """The report of one ``solve_program`` outcome: a non-finite solution is a failure
+        and says so; ``note`` is appended to the solver's status."""
+        status = out.status if finite else f"{out.status} (non-finite solution)"
+        return cls(stage, start, knots, solver, model, out.success and finite, status + note,
+                   float(out.result.get_optimal_cost()), wall_s, out.iterations,
+                   out.evaluations)
+
     def describe(self) -> str:
         start = "" if self.start is None else f"start {self.start + 1}, "
         return (f"{self.stage}: {start}{self.knots} knots, {self.solver} on the {self.model}: "
@@ -244,12 +254,10 @@ def run_path(problem, strategy: Strategy, start: int, seeder: str, refiner: str,
             program.prog, solver, max_iterations=cap,
             tolerance=strategy.seed_tolerance if seeding else strategy.tolerance,
         )
-        finite = bool(np.all(np.isfinite(out.result.GetSolution())))
-        report = StageReport(
-            "seed" if seeding else "refine", start, knots, solver, "numpy",
-            out.success and finite, out.status if finite else f"{out.status} (non-finite)",
-            float(out.result.get_optimal_cost()), time.perf_counter() - begin,
-            out.iterations, out.evaluations)
+        report = StageReport.of(
+            "seed" if seeding else "refine", start, knots, solver, "numpy", out,
+            time.perf_counter() - begin,
+            finite=bool(np.all(np.isfinite(out.result.GetSolution()))))
         stages.append(report)
         if say is not None:
             say(report.describe())

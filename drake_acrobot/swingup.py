@@ -293,9 +293,7 @@ def _solve_on_plant(problem, strategy, name, knots, x_guess, u_guess, stage, max
                         tolerance=strategy.tolerance, warm_start=warm_start, heartbeat=heartbeat)
     if out.success and not np.all(np.isfinite(out.result.GetSolution())):
         out = replace(out, success=False, status=f"{out.status} (non-finite solution)")
-    report = StageReport(stage, None, knots, name, "plant", out.success, out.status,
-                         float(out.result.get_optimal_cost()), time.perf_counter() - begin,
-                         out.iterations, out.evaluations)
+    report = StageReport.of(stage, None, knots, name, "plant", out, time.perf_counter() - begin)
     if progress is not None:
         progress(report.describe())
     return program, out, report
@@ -426,10 +424,9 @@ def _refine_mesh(problem, strategy, refiner, samples, progress):
         finite = all(np.all(np.isfinite(a)) for a in candidate)
         errors = knot_integration_errors(p, *candidate) if finite else np.array([math.inf])
         worst = float(np.max(errors))
-        report = StageReport("mesh", None, knots, refiner, "numpy", out.success and finite,
-                             f"{out.status}, worst segment error {worst:.2g}",
-                             float(out.result.get_optimal_cost()), time.perf_counter() - begin,
-                             out.iterations, out.evaluations)
+        report = StageReport.of("mesh", None, knots, refiner, "numpy", out,
+                                time.perf_counter() - begin, finite=finite,
+                                note=f", worst segment error {worst:.2g}")
         reports.append(report)
         if progress is not None:
             progress(report.describe())
