@@ -27,7 +27,6 @@ from . import equations as eq
 from .errors import ProblemError
 from .params import AcrobotParams, hanging_state, upright_state
 from .plant import load_acrobot
-from .simulate import integrate_rk4
 from .solvers import available_solvers, resolve_solver, solve_program
 from .strategy import (
     DEFAULT_STRATEGY,
@@ -38,7 +37,7 @@ from .strategy import (
     run_paths,
     seed_guesses,
 )
-from .transcription import HermiteSimpson, hermite_trajectories
+from .transcription import HermiteSimpson, PointMassModel, hermite_trajectories
 
 __all__ = [
     "DEFAULT_STRATEGY", "PLAIN", "StageReport", "Strategy", "SwingUpProblem", "SwingUpResult",
@@ -453,20 +452,25 @@ def dynamics_residuals(params: AcrobotParams, x_traj, u_traj, t_knots, fractions
 def knot_integration_errors(params: AcrobotParams, t, x, u, substeps: int = 20) -> np.ndarray:
     """Per segment: max |RK4(x_k -> t_k+1) - x_k+1| with first-order-hold torques.
 
-    Integrates the hand-derived f from each knot to the next with ``substeps``
-    RK4 steps, independent of Drake: how well the saved knots obey the dynamics.
+    Integrates f from each knot to the next with ``substeps`` classical RK4 steps, every
+    segment on its own and all at once, independent of Drake and of the solvers: how well
+    the saved knots obey the dynamics. f is :class:`~drake_acrobot.transcription.PointMassModel`
+    (the tests hold it to the hand-derived equations and the plant to 1e-10).
     """
-    errors = np.empty(len(t) - 1)
-    for k in range(len(t) - 1):
-        t0, t1 = t[k], t[k + 1]
-
-        def f(tau, xi, k=k, t0=t0, t1=t1):
-            s = (tau - t0) / (t1 - t0)
-            return eq.dynamics(params, xi, (1 - s) * u[k] + s * u[k + 1])
-
-        xs = integrate_rk4(f, x[k], np.linspace(t0, t1, substeps + 1))
-        errors[k] = np.max(np.abs(xs[-1] - x[k + 1]))
-    return errors
+    f = PointMassModel(params).dynamics
+    t, x, u = np.asarray(t, dtype=float), np.asarray(x, dtype=float), np.asarray(u, dtype=float)
+    h = (np.diff(t) / substeps)[:, None]  # (K-1, 1), s
+    u0, du = u[:-1], u[1:] - u[:-1]
+    xi = x[:-1].copy()
+    for i in range(substeps):
+        s0, s1 = i / substeps, (i + 1) / substeps
+        ua, um, ub = u0 + s0 * du, u0 + 0.5 * (s0 + s1) * du, u0 + s1 * du
+        k1 = f(xi, ua)
+        k2 = f(xi + h / 2 * k1, um)
+        k3 = f(xi + h / 2 * k2, um)
+        k4 = f(xi + h * k3, ub)
+        xi = xi + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    return np.max(np.abs(xi - x[1:]), axis=1)
 
 
 def _result(problem, name, seed_solver, answer: _Answer, wall, stages) -> SwingUpResult:

@@ -10,7 +10,14 @@ from drake_acrobot import equations as eq
 from drake_acrobot.simulate import integrate_rk4
 from drake_acrobot.solvers import available_solvers, resolve_solver
 from drake_acrobot.strategy import equidistribute, knot_schedule, usable_workers
-from drake_acrobot.swingup import PLAIN, Strategy, SwingUpProblem, plan_swingup, seed_guesses
+from drake_acrobot.swingup import (
+    PLAIN,
+    Strategy,
+    SwingUpProblem,
+    knot_integration_errors,
+    plan_swingup,
+    seed_guesses,
+)
 
 # A small problem every solver handles in a few seconds: 2 links, 11 knots, 4 s, |u| <= 10.
 SMALL = SwingUpProblem(default_params(2), knots=11)
@@ -53,6 +60,20 @@ def test_knot_integration_error_is_measured_independently(small_plans):
     u = lambda ti: np.interp(ti, plan.t, plan.u[:, 0])  # noqa: E731 - first-order hold
     x = integrate_rk4(lambda ti, xi: eq.dynamics(p, xi, [u(ti)]), plan.x[k], t)
     assert plan.knot_integration_error >= np.max(np.abs(x[-1] - plan.x[k + 1])) - 1e-6
+
+
+def test_knot_integration_errors_equal_a_scalar_rk4_of_each_segment():
+    # The batched integrator equals RK4 of the hand-derived f, one segment at a time.
+    p = default_params(3)
+    rng = np.random.default_rng(3)
+    t = np.cumsum(np.r_[0.0, rng.uniform(0.05, 0.2, 6)])
+    x, u = rng.normal(0, 1, (7, 6)), rng.normal(0, 3, (7, 2))
+    errors = knot_integration_errors(p, t, x, u, substeps=10)
+    for k in range(6):
+        hold = lambda ti, k=k: u[k] + (ti - t[k]) / (t[k + 1] - t[k]) * (u[k + 1] - u[k])  # noqa: E731
+        xs = integrate_rk4(lambda ti, xi, hold=hold: eq.dynamics(p, xi, hold(ti)), x[k],
+                           np.linspace(t[k], t[k + 1], 11))
+        assert errors[k] == pytest.approx(np.max(np.abs(xs[-1] - x[k + 1])), rel=1e-9, abs=1e-12)
 
 
 def test_knots_satisfy_the_dynamics_better_on_finer_grids():
