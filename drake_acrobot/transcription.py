@@ -36,13 +36,16 @@ from .params import AcrobotParams
 class PointMassModel:
     """The point-mass acrobot's ``f(x, u)`` and its derivatives for batches of points.
 
-    Written in absolute link angles ``theta = S q`` (``S`` lower-triangular ones), rad:
-    with ``mu_ab`` the mass at and beyond links a and b and ``L_ab = l_a l_b mu_ab``,
-    ``M_theta = L * cos(theta_a - theta_b)``, velocity terms
-    ``c_a = sum_b L_ab sin(theta_a - theta_b) omega_b^2`` and gravity
-    ``g_a = -g l_a mu_aa sin(theta_a)``; in the relative angles ``q``,
-    ``S^T M_theta S vdot = S^T (g - c) + B u``. Derivatives are analytic (the tests check
-    them against complex-step ones, and ``f`` against the hand-derived equations).
+    Written in absolute link angles ``theta = S q`` (``S`` lower-triangular ones, so
+    ``theta_i = q_1 + ... + q_i``), rad: with ``mu_ab`` the mass at and beyond links a and
+    b and ``L_ab = l_a l_b mu_ab``, ``M_theta = L * cos(theta_a - theta_b)``, velocity
+    terms ``c_a = sum_b L_ab sin(theta_a - theta_b) omega_b^2`` and gravity
+    ``g_a = -g l_a mu_aa sin(theta_a)``. The relative-angle equations
+    ``S^T M_theta S vdot = S^T (g - c) + B u`` are, ``S`` being invertible,
+    ``M_theta thetaddot = g - c + S^-T B u`` with ``vdot = S^-1 thetaddot``: one small
+    inverse per point serves ``f`` and all its derivatives. Derivatives are analytic (the
+    tests check them against complex-step ones, and ``f`` against the hand-derived
+    equations and the plant).
     """
 
     def __init__(self, params: AcrobotParams):
@@ -52,52 +55,51 @@ class PointMassModel:
         outer = np.cumsum(m[::-1])[::-1]
         self.L = np.outer(lengths, lengths) * outer[np.maximum.outer(np.arange(n), np.arange(n))]
         self.g = -params.gravity * lengths * outer
-        self.S = np.tril(np.ones((n, n)))
-        self.B = np.zeros((n, self.nu))
-        self.B[np.asarray(params.actuated_joints) - 1, np.arange(self.nu)] = 1.0
+        S = np.tril(np.ones((n, n)))
+        B = np.zeros((n, self.nu))
+        B[np.asarray(params.actuated_joints) - 1, np.arange(self.nu)] = 1.0
+        self.E = np.linalg.solve(S.T, B)  # torques in absolute coordinates, (n, nu)
+        self.S_inv = np.linalg.inv(S)
+        # (theta, omega, u) -> (q, v, u) columns of the derivatives of thetaddot.
+        self._to_x = np.zeros((2 * n + self.nu,) * 2)
+        self._to_x[:n, :n] = self._to_x[n:2 * n, n:2 * n] = S
+        self._to_x[2 * n:, 2 * n:] = np.eye(self.nu)
 
     def _terms(self, x, u):
-        n, S = self.n, self.S
-        theta, omega = x[:, :n] @ S.T, x[:, n:] @ S.T
+        n = self.n
+        theta, omega = np.cumsum(x[:, :n], axis=1), np.cumsum(x[:, n:], axis=1)
         diff = theta[:, :, None] - theta[:, None, :]
         Lc, Ls = self.L * np.cos(diff), self.L * np.sin(diff)
-        M = S.T @ Lc @ S
-        velocity = np.einsum("kab,kb->ka", Ls, omega**2)
-        rhs = (self.g * np.sin(theta) - velocity) @ S + u @ self.B.T
-        return theta, omega, Lc, Ls, M, rhs
+        rhs = self.g * np.sin(theta) - (Ls @ (omega**2)[..., None])[..., 0] + u @ self.E.T
+        return theta, omega, Lc, Ls, rhs
 
     def dynamics(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
         """xdot (B, 2n) at x (B, 2n), u (B, n_u)."""
-        _, _, _, _, M, rhs = self._terms(x, u)
-        return np.concatenate([x[:, self.n:], np.linalg.solve(M, rhs[..., None])[..., 0]], 1)
+        _, _, Lc, _, rhs = self._terms(x, u)
+        accel = np.linalg.solve(Lc, rhs[..., None])[..., 0]
+        return np.concatenate([x[:, self.n:], accel @ self.S_inv.T], 1)
 
     def dynamics_and_jacobians(self, x: np.ndarray, u: np.ndarray):
         """(f (B, nx), df/dx (B, nx, nx), df/du (B, nx, nu))."""
-        n, S, nb = self.n, self.S, len(x)
-        theta, omega, Lc, Ls, M, rhs = self._terms(x, u)
-        vdot = np.linalg.solve(M, rhs[..., None])[..., 0]
-        accel, w2 = vdot @ S.T, omega**2
-        dM = Ls * accel[:, None, :] - _diag(np.einsum("kab,kb->ka", Ls, accel))
-        dc = _diag(np.einsum("kab,kb->ka", Lc, w2)) - Lc * w2[:, None, :]
-        dg = _diag(self.g * np.cos(theta))
-        d_q = S.T @ (dg - dc - dM) @ S
-        d_v = -S.T @ (2 * Ls * omega[:, None, :]) @ S
-        d_u = np.broadcast_to(self.B, (nb, n, self.nu))
-        dvdot = np.linalg.solve(M, np.concatenate([d_q, d_v, d_u], axis=2))
+        n, nb = self.n, len(x)
+        theta, omega, Lc, Ls, rhs = self._terms(x, u)
+        M_inv = np.linalg.inv(Lc)
+        accel = (M_inv @ rhs[..., None])[..., 0]
+        w2 = omega**2
+        # d(rhs - M_theta accel)/d(theta, omega) and d rhs/du, stacked: (B, n, 2n + nu).
+        D = np.empty((nb, n, 2 * n + self.nu))
+        D[:, :, :n] = Lc * w2[:, None, :] - Ls * accel[:, None, :]
+        D.reshape(nb, -1)[:, : n * (2 * n + self.nu): 2 * n + self.nu + 1] += (
+            self.g * np.cos(theta) - (Lc @ w2[..., None])[..., 0] + (Ls @ accel[..., None])[..., 0])
+        D[:, :, n:2 * n] = -2 * Ls * omega[:, None, :]
+        D[:, :, 2 * n:] = self.E
+        dvdot = self.S_inv @ (M_inv @ D) @ self._to_x  # d vdot / d(q, v, u)
         A = np.zeros((nb, 2 * n, 2 * n))
         A[:, :n, n:] = np.eye(n)
         A[:, n:] = dvdot[:, :, : 2 * n]
         Bu = np.zeros((nb, 2 * n, self.nu))
         Bu[:, n:] = dvdot[:, :, 2 * n:]
-        return np.concatenate([x[:, n:], vdot], 1), A, Bu
-
-
-def _diag(a: np.ndarray) -> np.ndarray:
-    """(B, n) -> (B, n, n) diagonal matrices."""
-    out = np.zeros(a.shape + a.shape[-1:])
-    idx = np.arange(a.shape[-1])
-    out[:, idx, idx] = a
-    return out
+        return np.concatenate([x[:, n:], accel @ self.S_inv.T], 1), A, Bu
 
 
 class HermiteSimpson:
@@ -137,6 +139,13 @@ class HermiteSimpson:
         self._iu = K * nx + np.arange(K * nu).reshape(K, nu)
         self._ih = K * (nx + nu)
         self._rows = np.arange((K - 1) * nx).reshape(K - 1, nx)
+        # Flat positions in the dense Jacobian of the blocks d/d(x_k, u_k), d/d(x_k+1, u_k+1).
+        nz = len(self._vars)
+        near = np.concatenate([self._ix[:-1], self._iu[:-1]], axis=1)  # (K-1, nx+nu)
+        far = np.concatenate([self._ix[1:], self._iu[1:]], axis=1)
+        self._flat = np.concatenate([(self._rows[:, :, None] * nz + c[:, None, :]).ravel()
+                                     for c in (near, far)])
+        self._eye_z = np.eye(nz)
         self._add_bounds(problem)
         self._add_defects()
         self._add_cost(problem)
@@ -211,20 +220,20 @@ class HermiteSimpson:
 
     def _jacobian(self, h, x0, x1, f0, f1, A, Bu, Ac, Bc) -> np.ndarray:
         K, nx = self.knots, self.nx
-        eye = np.eye(nx)
-        A0, A1, B0, B1 = A[:-1], A[1:], Bu[:-1], Bu[1:]
-        h = h[:, :, None] if isinstance(h, np.ndarray) else h  # per segment: (K-1, 1, 1)
-        d_x0 = -1.5 / h * eye - 0.25 * A0 - Ac @ (0.5 * eye + h / 8 * A0)
-        d_x1 = 1.5 / h * eye - 0.25 * A1 - Ac @ (0.5 * eye - h / 8 * A1)
-        d_u0 = -0.25 * B0 - h / 8 * Ac @ B0 - 0.5 * Bc
-        d_u1 = -0.25 * B1 + h / 8 * Ac @ B1 - 0.5 * Bc
-        ix, iu, rows = self._ix, self._iu, self._rows
+        hs = h[:, :, None] if isinstance(h, np.ndarray) else h  # per segment: (K-1, 1, 1)
+        AB = np.concatenate([A, Bu], axis=2)  # d f_k / d(x_k, u_k), (K, nx, nx+nu)
+        AB0, AB1 = AB[:-1], AB[1:]
+        common = np.concatenate([0.5 * Ac, 0.5 * Bc], axis=2)  # through x_c and u_c
+        near = -0.25 * AB0 - hs / 8 * (Ac @ AB0) - common
+        far = -0.25 * AB1 + hs / 8 * (Ac @ AB1) - common
+        diagonal = np.arange(nx)
+        near[:, diagonal, diagonal] -= 1.5 / h
+        far[:, diagonal, diagonal] += 1.5 / h
         J = np.zeros(((K - 1) * nx, len(self._vars)))
-        for block, cols in ((d_x0, ix[:-1]), (d_x1, ix[1:]), (d_u0, iu[:-1]), (d_u1, iu[1:])):
-            J[rows[:, :, None], cols[:, None, :]] = block
+        J.ravel()[self._flat] = np.concatenate([near.ravel(), far.ravel()])
         if self.h is not None:  # h is the scalar time step here
-            d_h = -1.5 / h**2 * (x1 - x0) - np.einsum("kab,kb->ka", Ac, f0 - f1) / 8
-            J[rows, self._ih] = d_h
+            d_h = -1.5 / h**2 * (x1 - x0) - (Ac @ (f0 - f1)[..., None])[..., 0] / 8
+            J[self._rows, self._ih] = d_h
         return J
 
     def _evaluate(self, z):
@@ -232,7 +241,7 @@ class HermiteSimpson:
             return self.defects(z)
         value, dz = ExtractValue(z).ravel(), ExtractGradient(z)
         d, J = self.defects(value, jacobian=True)
-        if not (dz.shape[0] == dz.shape[1] and np.array_equal(dz, np.eye(dz.shape[0]))):
+        if not (dz.shape == self._eye_z.shape and np.array_equal(dz, self._eye_z)):
             J = J @ dz
         return InitializeAutoDiff(d, J).ravel()
 
