@@ -14,7 +14,8 @@ costs differ several-fold. The strategy:
 2. *final*: the cheapest start that reached the requested grid is solved once more by
    the chosen solver, now by ``DirectCollocation`` on the URDF plant, from its (already
    optimal) knots; if that fails, the next cheapest. If no start got there,
-   ``retry_starts`` further starts are tried first.
+   ``retry_starts`` further starts are tried first, with a longer seed budget (and the
+   first round's starts whose seed was cut short by the cap, again).
 
 Every start is carried to the requested grid because a coarse grid's cost predicts the
 fine grid's poorly (measured: the cheapest 11-knot seed is rarely the cheapest at 41
@@ -31,8 +32,8 @@ import os
 import sys
 import threading
 import time
-from collections.abc import Callable
-from dataclasses import dataclass
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, replace
 
 import numpy as np
 from pydrake.trajectories import PiecewisePolynomial
@@ -85,7 +86,7 @@ class Strategy:
         seed_knots: the coarse grid of the first stage of every start.
         seed_starts: number of starts (initial guesses).
         seed: random seed of the perturbed guesses.
-        seed_max_iterations: IPOPT's cap per seed; None: 60 for 2 links, 100 for 3.
+        seed_max_iterations: IPOPT's cap per seed; None: see :meth:`seed_iterations_for`.
         seed_tolerance: constraint tolerance of the seeds.
         refine_max_iterations: cap per refinement (SNOPT major iterations) up to 41 knots;
             finer grids get proportionally more (:meth:`refine_iterations_for`).
@@ -101,7 +102,9 @@ class Strategy:
             (:func:`equidistribute`), for at most ``mesh_rounds`` re-solves.
         mesh_rounds: cap on those re-solves.
         retry_starts: if no start reaches the requested grid, this many further starts
-            are tried before the plan is reported failed (0: none).
+            are tried before the plan is reported failed (0: none); they, and the first
+            round's starts whose seed IPOPT's cap ended, get ``RETRY_SEED_FACTOR`` times
+            the seed cap (bounded angles or speeds, for one, make seeds slower).
     """
 
     seed_knots: int = 11
@@ -140,12 +143,23 @@ class Strategy:
             raise ProblemError(f"Strategy.workers must be None or an integer >= 1, "
                                f"got {self.workers!r}")
 
-    def seed_iterations_for(self, n_links: int) -> int:
-        """IPOPT's cap per seed. Measured on the default problems: feasible 2-link seeds
-        converge in at most 55 iterations, 3-link ones in up to 87; the cap ends the others."""
+    def seed_iterations_for(self, problem) -> int:
+        """IPOPT's cap per seed of ``problem``. Measured on the default problems (24 starts):
+        2-link seeds that go on to reach 41 knots converge in at most 36 iterations (slower
+        ones, up to 146, rarely survive refinement; 40 rather than 60 saves a quarter of the
+        work at 21, 41 and 81 knots with the same paths completing), 3-link ones in up to
+        87. Angle or speed bounds slow seeds down (2-link, |q2| <= 2.5, 49-56): 60 then."""
         if self.seed_max_iterations is not None:
             return self.seed_max_iterations
-        return 60 if n_links == 2 else 100
+        if problem.params.n_links > 2:
+            return 100
+        bounded = problem.angle_bound is not None or problem.speed_bound is not None
+        return 60 if bounded else 40
+
+    def for_retry(self, problem) -> Strategy:
+        """This strategy with the retry round's longer seed budget."""
+        return replace(self, seed_max_iterations=math.ceil(
+            RETRY_SEED_FACTOR * self.seed_iterations_for(problem)))
 
     def refine_iterations_for(self, knots: int) -> int:
         """The refinement cap on a grid of ``knots``: ``refine_max_iterations`` up to 41
@@ -153,6 +167,9 @@ class Strategy:
         problem needs about 180 evaluations to converge at 81 knots, 30-160 at 21-41)."""
         return max(self.refine_max_iterations, round(self.refine_max_iterations * (knots - 1) / 40))
 
+
+RETRY_SEED_FACTOR = 2.5
+"""The retry round's seed cap, in multiples of the first round's."""
 
 DEFAULT_STRATEGY = Strategy()
 """The package's strategy with its default settings."""
@@ -235,7 +252,6 @@ class Path:
 def run_path(problem, strategy: Strategy, start: int, seeder: str, refiner: str,
              say: Callable[[str], None] | None = None) -> Path:
     """Seed start ``start`` on the coarse grid, then refine it up to ``problem.knots``."""
-    n_links = problem.params.n_links
     schedule = knot_schedule(strategy.seed_knots, problem.knots)
     x_guess = seed_guesses(problem, schedule[0], start + 1, strategy.seed)[start]
     u_guess = None
@@ -248,7 +264,7 @@ def run_path(problem, strategy: Strategy, start: int, seeder: str, refiner: str,
         program.set_initial_trajectory(x_guess, u_guess)
         solver = seeder if seeding else refiner
         begin = time.perf_counter()
-        cap = (strategy.seed_iterations_for(n_links) if seeding
+        cap = (strategy.seed_iterations_for(problem) if seeding
                else strategy.refine_iterations_for(knots))
         out = solve_program(
             program.prog, solver, max_iterations=cap,
@@ -283,7 +299,8 @@ def usable_workers(strategy: Strategy) -> int:
 
 
 def run_paths(problem, strategy: Strategy, seeder: str, refiner: str,
-              say: Callable[[str], None] | None = None, starts: range | None = None) -> list[Path]:
+              say: Callable[[str], None] | None = None,
+              starts: Sequence[int] | None = None) -> list[Path]:
     """Every start's path (``starts``: default the first ``seed_starts``), in start order,
     in parallel where :func:`usable_workers` allows."""
     starts = range(strategy.seed_starts) if starts is None else starts

@@ -361,14 +361,19 @@ def plan_swingup(
 def _staged(problem, strategy, name, seeder, refiner, progress):
     """Every start's path, then the final solve on the plant from the cheapest complete one."""
     paths = run_paths(problem, strategy, seeder, refiner, progress)
-    if not any(p.complete for p in paths) and strategy.retry_starts > 0:
-        if progress is not None:
-            progress(f"no start reached {problem.knots} knots; trying {strategy.retry_starts} "
-                     f"more starts")
-        first = strategy.seed_starts
-        paths += run_paths(problem, strategy, seeder, refiner, progress,
-                           starts=range(first, first + strategy.retry_starts))
     stages = [report for path in paths for report in path.stages]
+    if not any(p.complete for p in paths) and strategy.retry_starts > 0:
+        retry = strategy.for_retry(problem)
+        capped = [p.start for p in paths if p.stages[0].status == "kIterationLimit"]
+        first = strategy.seed_starts
+        starts = capped + list(range(first, first + strategy.retry_starts))
+        if progress is not None:
+            progress(f"no start reached {problem.knots} knots; trying {len(starts)} more starts "
+                     f"({len(capped)} again) with seeds capped at {retry.seed_max_iterations} "
+                     f"iterations")
+        again = run_paths(problem, retry, seeder, refiner, progress, starts=starts)
+        stages += [report for path in again for report in path.stages]
+        paths = [p for p in paths if p.start not in capped] + again
     complete = sorted((p for p in paths if p.complete), key=lambda p: (p.cost, p.start))
     for path in complete:
         samples, times = path.samples, None

@@ -302,6 +302,15 @@ def test_more_starts_are_tried_before_giving_up():
         seed_guesses(SMALL, 11, 6)[3].value(1.0).tolist()
 
 
+def test_retry_reruns_capped_seeds_with_a_longer_budget():
+    plan = plan_swingup(SMALL, solver="snopt", strategy=Strategy(
+        seed_starts=2, seed_max_iterations=4, retry_starts=1, workers=1))
+    seeds = [(s.start, s.iterations) for s in plan.stages if s.stage == "seed"]
+    assert seeds[:2] == [(0, 4), (1, 4)]  # both cut by the cap ...
+    assert [start for start, _ in seeds[2:]] == [0, 1, 2]  # ... so tried again, with start 3
+    assert max(it for _, it in seeds[2:]) == 10  # ceil(2.5 * 4)
+
+
 def test_no_workers_off_linux(monkeypatch):
     import sys
 
