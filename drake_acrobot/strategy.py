@@ -10,16 +10,19 @@ costs differ several-fold. The strategy:
    often than SNOPT here; then, resampled, on ``2 * seed_knots - 1`` knots and so on up
    to the requested knots, by SNOPT (the fastest from a warm start). All of these run on
    :mod:`drake_acrobot.transcription`, Drake's ``DirectCollocation`` transcription in
-   NumPy, with the starts spread over the machine's cores (forked worker processes).
+   NumPy. The starts advance together, one grid at a time, spread over the machine's
+   cores (forked worker processes); after a refinement, starts costing over
+   ``PRUNE_RATIO`` times the cheapest wait, and go on only if the others all fail.
 2. *final*: the cheapest start that reached the requested grid is solved once more by
    the chosen solver, now by ``DirectCollocation`` on the URDF plant, from its (already
    optimal) knots; if that fails, the next cheapest. If no start got there,
    ``retry_starts`` further starts are tried first, with a longer seed budget (and the
    first round's starts whose seed was cut short by the cap, again).
 
-Every start is carried to the requested grid because a coarse grid's cost predicts the
+No start is dropped on its seed's cost, because the coarse grid's cost predicts the
 fine grid's poorly (measured: the cheapest 11-knot seed is rarely the cheapest at 41
-knots, and many coarse solutions do not survive refinement). The guess never depends on
+knots, and many coarse solutions do not survive refinement); from the first refinement
+on, the costs predict well enough to hold back the clearly dear starts. The guess never depends on
 the chosen solver, so all solvers end in the same local optimum; and the answer never
 depends on the number of workers, only on the starts.
 """
@@ -40,7 +43,7 @@ from pydrake.trajectories import PiecewisePolynomial
 
 from .errors import ProblemError
 from .solvers import solve_program
-from .transcription import HermiteSimpson
+from .transcription import HermiteSimpson, hermite_trajectories
 
 
 @dataclass(frozen=True)
@@ -168,6 +171,11 @@ class Strategy:
         return max(self.refine_max_iterations, round(self.refine_max_iterations * (knots - 1) / 40))
 
 
+PRUNE_RATIO = 1.5
+"""Paths costing more than this times the cheapest after a refinement wait (see
+:func:`run_paths`). Measured (2-link, 24 starts): from 21 to 41 knots a path's cost changed
+by a factor 0.82-1.18, so one 1.5 times dearer at 21 knots has not overtaken."""
+
 RETRY_SEED_FACTOR = 2.5
 """The retry round's seed cap, in multiples of the first round's."""
 
@@ -241,7 +249,7 @@ class Path:
 
     start: int
     stages: tuple[StageReport, ...]
-    samples: tuple[np.ndarray, np.ndarray, np.ndarray]
+    samples: tuple[np.ndarray, np.ndarray, np.ndarray] | None
     complete: bool
 
     @property
@@ -249,43 +257,34 @@ class Path:
         return self.stages[-1].cost if self.complete else math.inf
 
 
-def run_path(problem, strategy: Strategy, start: int, seeder: str, refiner: str,
-             say: Callable[[str], None] | None = None) -> Path:
-    """Seed start ``start`` on the coarse grid, then refine it up to ``problem.knots``."""
-    schedule = knot_schedule(strategy.seed_knots, problem.knots)
-    x_guess = seed_guesses(problem, schedule[0], start + 1, strategy.seed)[start]
-    u_guess = None
-    if len(schedule) == 1:
-        schedule = [schedule[0]] + schedule  # seed, then polish on the same grid
-    stages: list[StageReport] = []
-    for i, knots in enumerate(schedule):
-        seeding = i == 0
-        program = HermiteSimpson(problem, knots)
-        program.set_initial_trajectory(x_guess, u_guess)
-        solver = seeder if seeding else refiner
-        begin = time.perf_counter()
-        cap = (strategy.seed_iterations_for(problem) if seeding
-               else strategy.refine_iterations_for(knots))
-        out = solve_program(
-            program.prog, solver, max_iterations=cap,
-            tolerance=strategy.seed_tolerance if seeding else strategy.tolerance,
-        )
-        report = StageReport.of(
-            "seed" if seeding else "refine", start, knots, solver, "numpy", out,
-            time.perf_counter() - begin,
-            finite=bool(np.all(np.isfinite(out.result.GetSolution()))))
-        stages.append(report)
-        if say is not None:
-            say(report.describe())
-        samples = program.samples(out.result)
-        if not report.success:
-            return Path(start, tuple(stages), samples, False)
-        x_guess, u_guess = program.reconstruct(out.result)
-    return Path(start, tuple(stages), samples, True)
+def run_stage(problem, strategy: Strategy, start: int, knots: int, samples, seeder: str,
+              refiner: str) -> tuple[StageReport, tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """One stage of start ``start`` on ``knots`` knots: its seed (``samples`` None: from
+    :func:`seed_guesses`, by ``seeder``) or a refinement from the previous stage's knots
+    ``samples`` (by ``refiner``). Returns the stage's report and knots."""
+    seeding = samples is None
+    program = HermiteSimpson(problem, knots)
+    if seeding:
+        x_guess = seed_guesses(problem, knots, start + 1, strategy.seed)[start]
+        program.set_initial_trajectory(x_guess, None)
+    else:
+        program.set_initial_trajectory(*hermite_trajectories(problem.params, *samples))
+    solver = seeder if seeding else refiner
+    begin = time.perf_counter()
+    out = solve_program(
+        program.prog, solver,
+        max_iterations=(strategy.seed_iterations_for(problem) if seeding
+                        else strategy.refine_iterations_for(knots)),
+        tolerance=strategy.seed_tolerance if seeding else strategy.tolerance,
+    )
+    report = StageReport.of(
+        "seed" if seeding else "refine", start, knots, solver, "numpy", out,
+        time.perf_counter() - begin, finite=bool(np.all(np.isfinite(out.result.GetSolution()))))
+    return report, program.samples(out.result)
 
 
-def _run_path_job(args) -> Path:
-    return run_path(*args)
+def _run_stage_job(args):
+    return run_stage(*args)
 
 
 def usable_workers(strategy: Strategy) -> int:
@@ -301,18 +300,60 @@ def usable_workers(strategy: Strategy) -> int:
 def run_paths(problem, strategy: Strategy, seeder: str, refiner: str,
               say: Callable[[str], None] | None = None,
               starts: Sequence[int] | None = None) -> list[Path]:
-    """Every start's path (``starts``: default the first ``seed_starts``), in start order,
-    in parallel where :func:`usable_workers` allows."""
-    starts = range(strategy.seed_starts) if starts is None else starts
+    """Every start's path (``starts``: default the first ``seed_starts``), in start order.
+
+    The starts advance together, grid by grid (:func:`knot_schedule`), each grid's stages
+    in parallel where :func:`usable_workers` allows. After each refinement short of the
+    requested grid, paths costing more than ``PRUNE_RATIO`` times the cheapest are held
+    back; they go on only if none of the others reaches the requested grid. The answer
+    depends on the starts alone, never on the number of workers.
+    """
+    starts = list(range(strategy.seed_starts) if starts is None else starts)
+    schedule = knot_schedule(strategy.seed_knots, problem.knots)
+    if len(schedule) == 1:
+        schedule = schedule + schedule  # seed, then polish on the same grid
     workers = min(usable_workers(strategy), len(starts))
-    if workers <= 1:
-        return [run_path(problem, strategy, j, seeder, refiner, say) for j in starts]
-    jobs = [(problem, strategy, j, seeder, refiner) for j in starts]
-    paths = []
-    with multiprocessing.get_context("fork").Pool(workers) as pool:
-        for path in pool.imap(_run_path_job, jobs):
+    paths = {j: Path(j, (), None, False) for j in starts}
+    pool = multiprocessing.get_context("fork").Pool(workers) if workers > 1 else None
+    try:
+        _advance(problem, strategy, seeder, refiner, schedule, 0, starts, paths, pool, say)
+    finally:
+        if pool is not None:
+            pool.terminate()
+    return [paths[j] for j in starts]
+
+
+def _advance(problem, strategy, seeder, refiner, schedule, level, group, paths, pool,
+             say) -> bool:
+    """Carry ``group`` from ``schedule[level]`` on; True if any reached the last grid."""
+    last = len(schedule) - 1
+    for i in range(level, len(schedule)):
+        jobs = [(problem, strategy, j, schedule[i], paths[j].samples if i else None, seeder,
+                 refiner) for j in group]
+        done = pool.map(_run_stage_job, jobs, 1) if pool is not None else map(
+            _run_stage_job, jobs)
+        survivors = []
+        for j, (report, samples) in zip(group, done, strict=True):
             if say is not None:
-                for report in path.stages:
-                    say(report.describe())
-            paths.append(path)
-    return paths
+                say(report.describe())
+            paths[j] = Path(j, paths[j].stages + (report,), samples,
+                            report.success and i == last)
+            if report.success:
+                survivors.append(j)
+        if not survivors or i == last:
+            return bool(survivors)
+        group = survivors
+        if 1 <= i < last:
+            best = min(paths[j].stages[-1].cost for j in group)
+            held = [j for j in group if paths[j].stages[-1].cost > PRUNE_RATIO * best]
+            if held:
+                group = [j for j in group if j not in held]
+                if say is not None:
+                    say(f"holding back start(s) {', '.join(str(j + 1) for j in held)}: over "
+                        f"{PRUNE_RATIO:g} x the cheapest at {schedule[i]} knots")
+                if _advance(problem, strategy, seeder, refiner, schedule, i + 1, group,
+                            paths, pool, say):
+                    return True
+                return _advance(problem, strategy, seeder, refiner, schedule, i + 1, held,
+                                paths, pool, say)
+    return False

@@ -115,6 +115,40 @@ def test_the_plan_does_not_depend_on_the_number_of_workers():
     assert [s.status for s in one.stages] == [s.status for s in two.stages]
 
 
+def _scripted_stages(monkeypatch, costs):
+    """Replace the solver calls by ``costs[(start, knots)]`` (None: the stage fails)."""
+    import drake_acrobot.strategy as strategy_module
+    from drake_acrobot.strategy import StageReport
+
+    calls = []
+
+    def fake(problem, strategy, start, knots, samples, seeder, refiner):
+        calls.append((start, knots))
+        cost = costs[(start, knots)]
+        report = StageReport("seed" if samples is None else "refine", start, knots, "snopt",
+                             "numpy", cost is not None, "scripted", cost or 0.0, 0.0, None, 0)
+        return report, (np.zeros(knots), np.zeros((knots, 4)), np.zeros((knots, 1)))
+
+    monkeypatch.setattr(strategy_module, "run_stage", fake)
+    return strategy_module.run_paths, calls
+
+
+def test_dear_paths_wait_and_go_on_only_if_the_others_fail(monkeypatch):
+    problem = SwingUpProblem(default_params(2), knots=41)
+    costs = {(j, 11): 50.0 for j in range(3)}
+    costs.update({(0, 21): 10.0, (1, 21): 14.0, (2, 21): 16.0})  # start 3: over 1.5 x 10
+    run_paths, calls = _scripted_stages(monkeypatch, {**costs, (0, 41): 9.0, (1, 41): 13.0})
+    paths = run_paths(problem, Strategy(seed_starts=3, workers=1), "ipopt", "snopt")
+    assert [p.complete for p in paths] == [True, True, False]
+    assert (2, 41) not in calls and paths[2].stages[-1].knots == 21
+    calls.clear()
+    run_paths, calls = _scripted_stages(monkeypatch, {**costs, (0, 41): None, (1, 41): None,
+                                                      (2, 41): 15.0})
+    paths = run_paths(problem, Strategy(seed_starts=3, workers=1), "ipopt", "snopt")
+    assert [p.complete for p in paths] == [False, False, True]
+    assert calls[-3:] == [(0, 41), (1, 41), (2, 41)]  # the held start went on last
+
+
 def test_workers_fall_back_to_one_process_where_forking_is_unsafe(monkeypatch):
     import threading
 
