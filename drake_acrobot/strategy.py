@@ -313,47 +313,60 @@ def run_paths(problem, strategy: Strategy, seeder: str, refiner: str,
     if len(schedule) == 1:
         schedule = schedule + schedule  # seed, then polish on the same grid
     workers = min(usable_workers(strategy), len(starts))
-    paths = {j: Path(j, (), None, False) for j in starts}
     pool = multiprocessing.get_context("fork").Pool(workers) if workers > 1 else None
+    run = _Run(problem, strategy, seeder, refiner, schedule, pool, say,
+               {j: Path(j, (), None, False) for j in starts})
     try:
-        _advance(problem, strategy, seeder, refiner, schedule, 0, starts, paths, pool, say)
+        run.advance(0, starts)
     finally:
         if pool is not None:
             pool.terminate()
-    return [paths[j] for j in starts]
+    return [run.paths[j] for j in starts]
 
 
-def _advance(problem, strategy, seeder, refiner, schedule, level, group, paths, pool,
-             say) -> bool:
-    """Carry ``group`` from ``schedule[level]`` on; True if any reached the last grid."""
-    last = len(schedule) - 1
-    for i in range(level, len(schedule)):
-        jobs = [(problem, strategy, j, schedule[i], paths[j].samples if i else None, seeder,
-                 refiner) for j in group]
-        done = pool.map(_run_stage_job, jobs, 1) if pool is not None else map(
-            _run_stage_job, jobs)
-        survivors = []
+@dataclass
+class _Run:
+    """The state of one :func:`run_paths` call: every start's path so far."""
+
+    problem: object
+    strategy: Strategy
+    seeder: str
+    refiner: str
+    schedule: list[int]
+    pool: object  # a multiprocessing pool, or None: in this process
+    say: Callable[[str], None] | None
+    paths: dict[int, Path]
+
+    def stage(self, level: int, group: list[int]) -> list[int]:
+        """Run ``group``'s stages on ``schedule[level]``; return the starts that succeeded."""
+        jobs = [(self.problem, self.strategy, j, self.schedule[level],
+                 self.paths[j].samples if level else None, self.seeder, self.refiner)
+                for j in group]
+        done = (self.pool.map(_run_stage_job, jobs, 1) if self.pool is not None
+                else map(_run_stage_job, jobs))
+        last = level == len(self.schedule) - 1
         for j, (report, samples) in zip(group, done, strict=True):
-            if say is not None:
-                say(report.describe())
-            paths[j] = Path(j, paths[j].stages + (report,), samples,
-                            report.success and i == last)
-            if report.success:
-                survivors.append(j)
-        if not survivors or i == last:
-            return bool(survivors)
-        group = survivors
-        if 1 <= i < last:
-            best = min(paths[j].stages[-1].cost for j in group)
-            held = [j for j in group if paths[j].stages[-1].cost > PRUNE_RATIO * best]
+            if self.say is not None:
+                self.say(report.describe())
+            self.paths[j] = Path(j, self.paths[j].stages + (report,), samples,
+                                 report.success and last)
+        return [j for j in group if self.paths[j].stages[-1].success]
+
+    def advance(self, level: int, group: list[int]) -> bool:
+        """Carry ``group`` from ``schedule[level]`` on; True if any reached the last grid."""
+        last = len(self.schedule) - 1
+        for i in range(level, last + 1):
+            group = self.stage(i, group)
+            if not group or i == last:
+                return bool(group)
+            if i == 0:
+                continue  # the seeds' costs predict too little to hold any back
+            best = min(self.paths[j].stages[-1].cost for j in group)
+            held = [j for j in group if self.paths[j].stages[-1].cost > PRUNE_RATIO * best]
             if held:
-                group = [j for j in group if j not in held]
-                if say is not None:
-                    say(f"holding back start(s) {', '.join(str(j + 1) for j in held)}: over "
-                        f"{PRUNE_RATIO:g} x the cheapest at {schedule[i]} knots")
-                if _advance(problem, strategy, seeder, refiner, schedule, i + 1, group,
-                            paths, pool, say):
-                    return True
-                return _advance(problem, strategy, seeder, refiner, schedule, i + 1, held,
-                                paths, pool, say)
-    return False
+                if self.say is not None:
+                    self.say(f"holding back start(s) {', '.join(str(j + 1) for j in held)}: "
+                             f"over {PRUNE_RATIO:g} x the cheapest at {self.schedule[i]} knots")
+                kept = [j for j in group if j not in held]
+                return self.advance(i + 1, kept) or self.advance(i + 1, held)
+        return False
