@@ -61,7 +61,8 @@ def solve_swingup_casadi(params, *, knots=41, duration=4.0, torque_limit=10.0,
     s = np.linspace(0.0, 1.0, knots)
     opti.set_initial(X, guess_x if guess_x is not None else np.outer(x0, 1 - s) + np.outer(xf, s))
     opti.set_initial(U, guess_u if guess_u is not None else np.zeros((nu, knots)))
-    opti.solver("ipopt", {"print_time": False}, {"print_level": print_level, "max_iter": 3000})
+    opti.solver("ipopt", {"print_time": False, "expand": True},
+                {"print_level": print_level, "max_iter": 3000})
     start = time.perf_counter()
     try:
         sol = opti.solve()

@@ -99,6 +99,10 @@ def _options(name: str, log: Path, max_iterations: int, tolerance: float,
         # a looser overall tolerance with a tight constraint tolerance keeps plans feasible.
         opts.SetOption(sid, "tol", 1e-4)
         opts.SetOption(sid, "constr_viol_tol", tolerance)
+        # Drake's IPOPT factors with SPRAL, whose default matching-based scaling redoes the
+        # symbolic analysis at every factorization: a third of IPOPT's time on the swing-up's
+        # small programs (3-link seeds: 2.0 -> 1.35 s for 12 starts, same iterates).
+        opts.SetOption(sid, "spral_scaling", "none")
         if warm_start:
             for key, value in IPOPT_WARM_START.items():
                 opts.SetOption(sid, key, value)
