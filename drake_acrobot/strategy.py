@@ -22,9 +22,9 @@ costs differ several-fold. The strategy:
 No start is dropped on its seed's cost, because the coarse grid's cost predicts the
 fine grid's poorly (measured: the cheapest 11-knot seed is rarely the cheapest at 41
 knots, and many coarse solutions do not survive refinement); from the first refinement
-on, the costs predict well enough to hold back the clearly dear starts. The guess never depends on
-the chosen solver, so all solvers end in the same local optimum; and the answer never
-depends on the number of workers, only on the starts.
+on, the costs predict well enough to hold back the clearly dear starts. The guess never
+depends on the chosen solver, so all solvers end in the same local optimum; and the
+answer never depends on the number of workers, only on the starts.
 """
 
 from __future__ import annotations
