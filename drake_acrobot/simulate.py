@@ -179,8 +179,9 @@ def replay_open_loop(
 def integrate_rk4(
     f: Callable[[float, np.ndarray], np.ndarray], x0, t: np.ndarray
 ) -> np.ndarray:
-    """Classical fixed-step RK4 of ``xdot = f(t, x)`` over the grid ``t``; returns (N, len(x0))."""
-    x = np.empty((len(t), len(x0)))
+    """Classical fixed-step RK4 of ``xdot = f(t, x)`` over the grid ``t``; returns
+    (N, *x0.shape). ``x0`` may be a batch (B, n) of states that ``f`` takes at once."""
+    x = np.empty((len(t),) + np.shape(x0))
     x[0] = x0
     for k in range(len(t) - 1):
         h, tk, xk = t[k + 1] - t[k], t[k], x[k]

@@ -27,6 +27,7 @@ from . import equations as eq
 from .errors import ProblemError
 from .params import AcrobotParams, hanging_state, upright_state
 from .plant import load_acrobot
+from .simulate import integrate_rk4
 from .solvers import available_solvers, resolve_solver, solve_program
 from .strategy import (
     DEFAULT_STRATEGY,
@@ -246,7 +247,8 @@ def _add_effort_cost(problem: SwingUpProblem, dircol, prog, knots: int, quadrati
 
 
 class _Dircol:
-    """``DirectCollocation`` on the plant, with the interface of :class:`HermiteSimpson`."""
+    """``DirectCollocation`` on the plant, with the interface of :class:`HermiteSimpson`
+    (``set_initial_trajectory``, ``samples``), and Drake's own ``reconstruct``."""
 
     def __init__(self, dircol, prog, keep_alive=(), times=None):
         self.dircol, self.prog, self.times = dircol, prog, times
@@ -464,18 +466,12 @@ def knot_integration_errors(params: AcrobotParams, t, x, u, substeps: int = 20) 
     """
     f = PointMassModel(params).dynamics
     t, x, u = np.asarray(t, dtype=float), np.asarray(x, dtype=float), np.asarray(u, dtype=float)
-    h = (np.diff(t) / substeps)[:, None]  # (K-1, 1), s
+    h = np.diff(t)[:, None]  # (K-1, 1), s
     u0, du = u[:-1], u[1:] - u[:-1]
-    xi = x[:-1].copy()
-    for i in range(substeps):
-        s0, s1 = i / substeps, (i + 1) / substeps
-        ua, um, ub = u0 + s0 * du, u0 + 0.5 * (s0 + s1) * du, u0 + s1 * du
-        k1 = f(xi, ua)
-        k2 = f(xi + h / 2 * k1, um)
-        k3 = f(xi + h / 2 * k2, um)
-        k4 = f(xi + h * k3, ub)
-        xi = xi + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-    return np.max(np.abs(xi - x[1:]), axis=1)
+    # Every segment at once, in its own time s in [0, 1]: dx/ds = h f(x, u0 + s du).
+    xs = integrate_rk4(lambda s, xi: h * f(xi, u0 + s * du), x[:-1],
+                       np.linspace(0.0, 1.0, substeps + 1))
+    return np.max(np.abs(xs[-1] - x[1:]), axis=1)
 
 
 def _result(problem, name, seed_solver, answer: _Answer, wall, stages) -> SwingUpResult:

@@ -5,7 +5,7 @@ its final one: multi-start seeds on a coarse grid and refinements on finer ones.
 ``MultibodyPlant``, ``DirectCollocation`` differentiates one collocation constraint at a
 time through the plant's autodiff (measured: 0.4 ms per constraint for 2 links, 0.6 ms for
 3). This module states the identical transcription as one vector constraint over all
-segments, evaluated in a handful of NumPy calls, with exact derivatives by the complex step:
+segments, evaluated in a handful of NumPy calls, with analytic derivatives:
 
 * knots ``t_k = k h``, states ``x_k``, inputs ``u_k`` (first-order hold between knots);
 * per segment, with ``f_k = f(x_k, u_k)``, the collocation point
@@ -286,10 +286,6 @@ class HermiteSimpson:
         K = self.knots
         return (self.sample_times(result), np.reshape(result.GetSolution(self.X), (K, self.nx)),
                 np.reshape(result.GetSolution(self.U), (K, self.nu)))
-
-    def reconstruct(self, result):
-        """(x_traj, u_traj) of a solution (see :func:`hermite_trajectories`)."""
-        return hermite_trajectories(self.params, *self.samples(result))
 
 
 def hermite_trajectories(params: AcrobotParams, t: np.ndarray, x: np.ndarray, u: np.ndarray):
