@@ -16,7 +16,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from .errors import AcrobotError
-from .params import DEFAULT_TORQUE_LIMIT, AcrobotParams
+from .params import DEFAULT_MESH_TOLERANCE, DEFAULT_TORQUE_LIMIT, AcrobotParams
 
 EXIT_CHECK_FAILED = 1
 EXIT_BAD_INPUT = 2
@@ -53,6 +53,16 @@ def _torque_limit(text: str) -> float | None:
     except ValueError:
         raise argparse.ArgumentTypeError(f"--torque-limit must be a number or 'none', got {text!r}"
                                          ) from None
+
+
+def _mesh_tolerance(text: str) -> float | None:
+    if text.lower() == "none":
+        return None
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--mesh-tolerance must be a number or 'none', "
+                                         f"got {text!r}") from None
 
 
 def add_model_arguments(p: argparse.ArgumentParser, *, torque_default: float | None) -> None:
@@ -156,8 +166,6 @@ def cmd_swingup(args) -> int:
     problem = problem_from_args(args, params)
     solver = resolve_solver(args.solver)
     strategy = Strategy(mesh_tolerance=args.mesh_tolerance, workers=args.workers)
-    if strategy.mesh_tolerance is not None and problem.duration is None:
-        raise AcrobotError("--mesh-tolerance needs a fixed duration (drop --min/--max-duration)")
     if not (args.extra_time >= 0 and args.upright_tolerance > 0):
         raise AcrobotError("--extra-time must be >= 0 and --upright-tolerance > 0")
     out = Path(args.out)
@@ -180,6 +188,10 @@ def cmd_swingup(args) -> int:
     if args.track:
         keys += ["closed_loop_final_error", "closed_loop_settle_time_s"]
     print(json.dumps({"out": str(out), **{k: summary[k] for k in keys}}))
+    if plan.knots_meet_tolerance is False:
+        print(f"drake-acrobot: warning: a segment misses its next knot by "
+              f"{plan.knot_integration_error:.2g} (> --mesh-tolerance {plan.knot_tolerance:g}) "
+              f"when integrated on its own; more --knots help", file=sys.stderr)
     if run.landed is False:
         print("drake-acrobot: the closed loop did not end upright", file=sys.stderr)
         return EXIT_CHECK_FAILED
@@ -248,9 +260,11 @@ def build_parser() -> argparse.ArgumentParser:
                    help="cost per second of duration (free duration only)")
     p.add_argument("--angle-bound", type=float, help="|q2..qn| bound, rad")
     p.add_argument("--speed-bound", type=float, help="|v| bound, rad/s")
-    p.add_argument("--mesh-tolerance", type=float,
+    p.add_argument("--mesh-tolerance", type=_mesh_tolerance, default=DEFAULT_MESH_TOLERANCE,
                    help="move the knots until each segment, integrated on its own, lands "
-                        "within this of the next knot (rad, rad/s; fixed duration; slower)")
+                        "within this of the next knot (rad, rad/s; default "
+                        f"{DEFAULT_MESH_TOLERANCE:g}), or 'none': uniform knots (faster; "
+                        "a segment or two may miss by 0.1 rad or more)")
     p.add_argument("--workers", type=int,
                    help="processes for the multi-start (default: one per core)")
     p.add_argument("--no-animation", action="store_true",

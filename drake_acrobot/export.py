@@ -51,6 +51,8 @@ def swingup_summary(plan, replay_reports: dict | None = None) -> dict:
         "dynamics_error_max": plan.dynamics_error_max,
         "knot_integration_error": plan.knot_integration_error,
         "knot_integration_error_median": plan.knot_integration_error_median,
+        "knot_tolerance": plan.knot_tolerance,
+        "knots_meet_tolerance": plan.knots_meet_tolerance,
         "stages": [vars(s) for s in plan.stages],
     }
     for label, report in (replay_reports or {}).items():

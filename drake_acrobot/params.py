@@ -26,6 +26,9 @@ from .errors import ParameterError
 SUPPORTED_LINK_COUNTS = (2, 3)
 DEFAULT_GRAVITY = 9.81  # m/s^2
 DEFAULT_TORQUE_LIMIT = 10.0  # N*m, the swing-up default
+DEFAULT_MESH_TOLERANCE = 1e-2
+"""rad, rad/s: the swing-up's default bound on every segment's independent-integration error
+(``Strategy.mesh_tolerance``)."""
 
 
 def _finite_positive(name: str, values: Sequence[float]) -> tuple[float, ...]:

@@ -42,6 +42,7 @@ import numpy as np
 from pydrake.trajectories import PiecewisePolynomial
 
 from .errors import ProblemError
+from .params import DEFAULT_MESH_TOLERANCE
 from .solvers import solve_program
 from .transcription import HermiteSimpson, hermite_trajectories
 
@@ -99,10 +100,12 @@ class Strategy:
         quadratic_cost: fixed duration: the plant's effort cost as plain quadratics.
         workers: processes for the starts; None: one per available core (at most
             ``seed_starts``); 1: all in this process. Results do not depend on it.
-        mesh_tolerance: None (default): the uniform grid. Else, rad and rad/s: move the
-            knots (same number, fixed duration only) until every segment, integrated
+        mesh_tolerance: rad and rad/s (default ``DEFAULT_MESH_TOLERANCE``): after the
+            uniform grid, move the knots (same number) until every segment, integrated
             independently from its first knot, lands within this of the next knot
-            (:func:`equidistribute`), for at most ``mesh_rounds`` re-solves.
+            (:func:`equidistribute`; each move re-solved by IPOPT where available). None:
+            the uniform grid only (faster, but where the elbow whips round a segment or two
+            may miss by a tenth of a radian or more).
         mesh_rounds: cap on those re-solves.
         retry_starts: if no start reaches the requested grid, this many further starts
             are tried before the plan is reported failed (0: none); they, and the first
@@ -121,8 +124,8 @@ class Strategy:
     use_seed: bool = True
     quadratic_cost: bool = True
     workers: int | None = None
-    mesh_tolerance: float | None = None
-    mesh_rounds: int = 4
+    mesh_tolerance: float | None = DEFAULT_MESH_TOLERANCE
+    mesh_rounds: int = 8
     retry_starts: int = 12
 
     def __post_init__(self) -> None:
@@ -182,7 +185,7 @@ RETRY_SEED_FACTOR = 2.5
 DEFAULT_STRATEGY = Strategy()
 """The package's strategy with its default settings."""
 
-PLAIN = Strategy(use_seed=False, quadratic_cost=False)
+PLAIN = Strategy(use_seed=False, quadratic_cost=False, mesh_tolerance=None)
 """No strategy: stock ``DirectCollocation`` (its own ``AddRunningCost``), one solve at the
 requested knots from the straight-line guess."""
 
@@ -225,7 +228,7 @@ def knot_schedule(seed_knots: int, knots: int) -> list[int]:
     return stages + [knots]
 
 
-def equidistribute(t: np.ndarray, errors: np.ndarray, floor: float = 0.2) -> np.ndarray:
+def equidistribute(t: np.ndarray, errors: np.ndarray, floor: float = 0.05) -> np.ndarray:
     """New knot times (same count and ends) that share the segment errors out evenly.
 
     Hermite-Simpson's error over a segment of length h grows like ``C h^5``; with ``C``

@@ -145,7 +145,9 @@ class SwingUpResult:
     with ``f`` the hand-derived dynamics (rad/s, rad/s^2). ``knot_integration_error``
     (and its median over segments) is the worst mismatch, rad or rad/s, when each
     segment is integrated independently from its first knot to the next
-    (:func:`knot_integration_errors`). ``iterations`` (IPOPT only, else None) and
+    (:func:`knot_integration_errors`); ``knot_tolerance`` the bound the mesh refinement
+    aimed for (``Strategy.mesh_tolerance``; None: uniform knots, no bound), and
+    :attr:`knots_meet_tolerance` whether it was met. ``iterations`` (IPOPT only, else None) and
     ``evaluations`` (points the solver evaluated, any solver) are the final stage's.
     """
 
@@ -170,11 +172,20 @@ class SwingUpResult:
     dynamics_error_max: float
     knot_integration_error: float
     knot_integration_error_median: float
+    knot_tolerance: float | None = None
     stages: tuple[StageReport, ...] = ()
 
     @property
     def knots(self) -> int:
         return len(self.t)
+
+    @property
+    def knots_meet_tolerance(self) -> bool | None:
+        """Whether every segment integrates to within ``knot_tolerance`` of the next knot
+        (None: no tolerance was asked for)."""
+        if self.knot_tolerance is None:
+            return None
+        return bool(self.knot_integration_error <= self.knot_tolerance)
 
 
 def _build(problem: SwingUpProblem, knots: int, system, context, input_port_index,
@@ -341,9 +352,6 @@ def plan_swingup(
         SolverUnavailableError: ``solver`` is unknown or not available.
     """
     name = resolve_solver(solver)
-    if strategy.mesh_tolerance is not None and (problem.duration is None or not strategy.use_seed):
-        raise ProblemError("mesh refinement (Strategy.mesh_tolerance) needs a fixed duration "
-                           "and the staged strategy")
     start = time.perf_counter()
     if not strategy.use_seed:
         x_line = seed_guesses(problem, problem.knots, 1)[0]
@@ -357,7 +365,8 @@ def plan_swingup(
         refiner = "snopt" if "snopt" in have else name
         answer, stages = _staged(problem, strategy, name, seed_solver, refiner, progress)
     wall = time.perf_counter() - start
-    return _result(problem, name, seed_solver, answer, wall, stages)
+    tolerance = strategy.mesh_tolerance if strategy.use_seed else None
+    return _result(problem, name, seed_solver, answer, wall, stages, tolerance)
 
 
 def _staged(problem, strategy, name, seeder, refiner, progress):
@@ -380,7 +389,10 @@ def _staged(problem, strategy, name, seeder, refiner, progress):
     for path in complete:
         samples, times = path.samples, None
         if strategy.mesh_tolerance is not None:
-            samples, times, reports = _refine_mesh(problem, strategy, refiner, samples, progress)
+            if problem.duration is None and progress is not None:
+                progress(f"mesh: duration held at {samples[0][-1]:.4g} s (the uniform grid's "
+                         f"optimum) while the knots move")
+            samples, times, reports = _refine_mesh(problem, strategy, seeder, samples, progress)
             stages.extend(reports)
         x_traj, u_traj = hermite_trajectories(problem.params, *samples)
         program, out, report = _solve_on_plant(problem, strategy, name, problem.knots, x_traj,
@@ -405,43 +417,56 @@ def _staged(problem, strategy, name, seeder, refiner, progress):
                    last.evaluations), tuple(stages)
 
 
-def _refine_mesh(problem, strategy, refiner, samples, progress):
+def _refine_mesh(problem, strategy, solver, samples, progress):
     """Move the knots until every segment integrates to within ``mesh_tolerance`` of the next
-    knot, or ``mesh_rounds`` re-solves are spent. A failed re-solve ends the rounds; the mesh
-    with the smallest worst segment error is kept.
+    knot, or ``mesh_rounds`` re-solves (by ``solver``, on :mod:`drake_acrobot.transcription`)
+    are spent. A failed re-solve ends the rounds; the mesh with the smallest worst segment
+    error is kept. A free duration is held at the uniform grid's optimum while the knots
+    move.
 
-    Returns ((t, x, u), times or None, stage reports)."""
-    p, knots = problem.params, problem.knots
+    Returns ((t, x, u), times or None: the uniform grid, stage reports)."""
+    p, tol = problem.params, strategy.mesh_tolerance
     current = samples
     errors = knot_integration_errors(p, *current)
     best = (float(np.max(errors)), current, None)
+    fixed = problem
+    if problem.duration is None:
+        fixed = replace(problem, duration=float(current[0][-1]), min_duration=None,
+                        max_duration=None)
     reports = []
     for _ in range(strategy.mesh_rounds):
-        if np.max(errors) <= strategy.mesh_tolerance:
+        if np.max(errors) <= tol:
             break
-        t, x, u = current
-        new_times = equidistribute(t, errors)
-        program = HermiteSimpson(problem, knots, times=new_times)
-        program.set_initial_trajectory(*hermite_trajectories(p, t, x, u))
-        begin = time.perf_counter()
-        out = solve_program(program.prog, refiner, max_iterations=strategy.max_iterations,
-                            tolerance=strategy.tolerance)
-        candidate = program.samples(out.result)
-        finite = all(np.all(np.isfinite(a)) for a in candidate)
-        errors = knot_integration_errors(p, *candidate) if finite else np.array([math.inf])
-        worst = float(np.max(errors))
-        report = StageReport.of("mesh", None, knots, refiner, "numpy", out,
-                                time.perf_counter() - begin, finite=finite,
-                                note=f", worst segment error {worst:.2g}")
+        report, current, errors = _mesh_solve(fixed, strategy, solver, current,
+                                              equidistribute(current[0], errors), progress)
         reports.append(report)
-        if progress is not None:
-            progress(report.describe())
         if not report.success:
             break
-        current = candidate
-        if worst < best[0]:
-            best = (worst, candidate, new_times)
+        if np.max(errors) < best[0]:
+            best = (float(np.max(errors)), current, current[0])
     return best[1], best[2], reports
+
+
+def _mesh_solve(problem, strategy, solver, samples, times, progress):
+    """One re-solve on the knot times ``times`` (scaled to the problem's fixed duration)
+    from the knots ``samples``; returns (report, knots, segment errors)."""
+    p = problem.params
+    times = np.asarray(times, dtype=float) * (problem.duration / times[-1])
+    times[0] = 0.0
+    program = HermiteSimpson(problem, len(times), times=times)
+    program.set_initial_trajectory(*hermite_trajectories(p, *samples))
+    begin = time.perf_counter()
+    out = solve_program(program.prog, solver, max_iterations=strategy.max_iterations,
+                        tolerance=strategy.tolerance)
+    candidate = program.samples(out.result)
+    finite = all(np.all(np.isfinite(a)) for a in candidate)
+    errors = knot_integration_errors(p, *candidate) if finite else np.array([math.inf])
+    report = StageReport.of("mesh", None, len(times), solver, "numpy", out,
+                            time.perf_counter() - begin, finite=finite,
+                            note=f", worst segment error {np.max(errors):.2g}")
+    if progress is not None:
+        progress(report.describe())
+    return report, candidate, errors
 
 
 def dynamics_residuals(params: AcrobotParams, x_traj, u_traj, t_knots, fractions) -> np.ndarray:
@@ -474,7 +499,8 @@ def knot_integration_errors(params: AcrobotParams, t, x, u, substeps: int = 20) 
     return np.max(np.abs(xs[-1] - x[1:]), axis=1)
 
 
-def _result(problem, name, seed_solver, answer: _Answer, wall, stages) -> SwingUpResult:
+def _result(problem, name, seed_solver, answer: _Answer, wall, stages,
+            knot_tolerance) -> SwingUpResult:
     p = problem.params
     t, x, u = answer.t, answer.x, answer.u
     boundary = max(np.max(np.abs(x[0] - problem.x_start)), np.max(np.abs(x[-1] - problem.x_goal)))
@@ -497,5 +523,6 @@ def _result(problem, name, seed_solver, answer: _Answer, wall, stages) -> SwingU
         boundary_error=float(boundary), torque_violation=violation,
         dynamics_error_midpoint=float(np.max(mid)), dynamics_error_max=float(np.max(every)),
         knot_integration_error=float(np.max(segments)),
-        knot_integration_error_median=float(np.median(segments)), stages=stages,
+        knot_integration_error_median=float(np.median(segments)),
+        knot_tolerance=knot_tolerance, stages=stages,
     )

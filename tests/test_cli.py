@@ -92,8 +92,11 @@ def test_swingup_result_json_fields(swingup_dir):
     result = json.loads((swingup_dir / "result.json").read_text())
     for key in ("params", "problem", "solver", "status", "success", "cost", "duration_s", "knots",
                 "solve_time_s", "iterations", "evaluations", "boundary_error", "dynamics_error_max",
-                "knot_integration_error", "replay_final_error", "replay_drift_time_s"):
+                "knot_integration_error", "knot_tolerance", "knots_meet_tolerance",
+                "replay_final_error", "replay_drift_time_s"):
         assert key in result, key
+    assert result["knot_tolerance"] == 0.01  # the default mesh refinement
+    assert result["knots_meet_tolerance"] is (result["knot_integration_error"] <= 0.01)
     assert result["success"] is True and result["solver"] == "snopt" and result["knots"] == 11
     assert result["params"]["masses_kg"] == [1.0, 1.0]
     assert result["params"]["torque_limit_Nm"] == 10.0
@@ -134,8 +137,7 @@ def test_swingup_failure_writes_only_the_result(capsys, tmp_path):
         (["--masses", "1", "0"], "masses[2] must be finite and > 0"),
         (["--links", "3", "--lengths", "1", "1"], "--lengths needs 3 values"),
         (["--mesh-tolerance", "0"], "mesh_tolerance must be None or finite and > 0"),
-        (["--mesh-tolerance", "0.01", "--min-duration", "3", "--max-duration", "5"],
-         "--mesh-tolerance needs a fixed duration"),
+        (["--mesh-tolerance", "tight"], "--mesh-tolerance must be a number or 'none'"),
         (["--workers", "0"], "workers must be None or an integer >= 1"),
     ],
 )

@@ -7,6 +7,7 @@ import pytest
 
 from drake_acrobot import AcrobotParams, ProblemError, SolverUnavailableError, default_params
 from drake_acrobot import equations as eq
+from drake_acrobot.params import DEFAULT_MESH_TOLERANCE
 from drake_acrobot.simulate import integrate_rk4
 from drake_acrobot.solvers import available_solvers, resolve_solver
 from drake_acrobot.strategy import equidistribute, knot_schedule, usable_workers
@@ -21,7 +22,7 @@ from drake_acrobot.swingup import (
 
 # A small problem every solver handles in a few seconds: 2 links, 11 knots, 4 s, |u| <= 10.
 SMALL = SwingUpProblem(default_params(2), knots=11)
-FAST = Strategy(seed_starts=3)
+FAST = Strategy(seed_starts=3, mesh_tolerance=None)  # uniform knots: the strategy alone
 
 
 @pytest.fixture(scope="module")
@@ -78,8 +79,10 @@ def test_knot_integration_errors_equal_a_scalar_rk4_of_each_segment():
 
 def test_knots_satisfy_the_dynamics_better_on_finer_grids():
     # Hermite-Simpson converges: the independently integrated knots agree better with more knots.
-    coarse = plan_swingup(SwingUpProblem(default_params(2), knots=41), solver="snopt")
-    fine = plan_swingup(SwingUpProblem(default_params(2), knots=81), solver="snopt")
+    coarse = plan_swingup(SwingUpProblem(default_params(2), knots=41), solver="snopt",
+                          strategy=Strategy(mesh_tolerance=None))
+    fine = plan_swingup(SwingUpProblem(default_params(2), knots=81), solver="snopt",
+                          strategy=Strategy(mesh_tolerance=None))
     assert coarse.success and fine.success
     assert fine.knot_integration_error < 0.5 * coarse.knot_integration_error
     assert fine.knot_integration_error_median < 1e-4
@@ -239,16 +242,47 @@ def test_mesh_refinement_brings_the_segment_errors_down():
     meshed = plan_swingup(problem, solver="snopt",
                           strategy=Strategy(seed_starts=3, mesh_tolerance=1e-2, mesh_rounds=3))
     assert uniform.success and meshed.success, meshed.status
+    assert uniform.knot_tolerance is None and uniform.knots_meet_tolerance is None
     assert meshed.knot_integration_error < 0.2 * uniform.knot_integration_error
     assert not np.allclose(np.diff(meshed.t), np.diff(meshed.t)[0])  # non-uniform knots
     assert meshed.t[0] == 0.0 and meshed.t[-1] == pytest.approx(4.0)
-    assert any(s.stage == "mesh" for s in meshed.stages)
+    assert 1 <= sum(s.stage == "mesh" for s in meshed.stages) <= 3
+    assert all(s.solver == "ipopt" for s in meshed.stages if s.stage == "mesh")
     assert meshed.stages[-1].stage == "final" and meshed.boundary_error < 1e-6
     assert meshed.dynamics_error_midpoint < 1e-5
-    with pytest.raises(ProblemError, match="fixed duration"):
-        free = SwingUpProblem(default_params(2), knots=11, duration=None, min_duration=3.0,
-                              max_duration=5.0)
-        plan_swingup(free, strategy=Strategy(mesh_tolerance=1e-2))
+
+
+@pytest.mark.parametrize("solver", ["snopt", "ipopt"])
+def test_default_plan_knots_satisfy_the_dynamics(solver):
+    # The default 2-link problem (41 knots) with the default strategy: every segment,
+    # integrated on its own, lands within the default tolerance of the next knot.
+    plan = plan_swingup(SwingUpProblem(default_params(2)), solver=solver)
+    assert plan.success, plan.status
+    assert plan.knot_tolerance == DEFAULT_MESH_TOLERANCE and plan.knots_meet_tolerance
+    segments = knot_integration_errors(plan.problem.params, plan.t, plan.x, plan.u)
+    assert np.max(segments) <= DEFAULT_MESH_TOLERANCE
+    assert plan.boundary_error < 1e-6 and np.max(np.abs(plan.u)) <= 10.0 + 1e-9
+    assert plan.stages[-1].stage == "final" and plan.stages[-1].solver == solver
+
+
+def test_a_missed_tolerance_is_reported_not_hidden():
+    plan = plan_swingup(SMALL, solver="snopt",
+                        strategy=Strategy(seed_starts=3, mesh_tolerance=1e-6, mesh_rounds=1))
+    assert plan.success, plan.status  # the plan solves its transcription...
+    assert plan.knot_integration_error > 1e-6 and plan.knots_meet_tolerance is False  # ...but
+
+
+def test_mesh_refinement_holds_a_free_duration():
+    problem = SwingUpProblem(default_params(2), knots=21, duration=None, min_duration=3.0,
+                             max_duration=5.0)
+    uniform = plan_swingup(problem, solver="snopt", strategy=FAST)
+    meshed = plan_swingup(problem, solver="snopt",
+                          strategy=Strategy(seed_starts=3, mesh_rounds=3))
+    assert uniform.success and meshed.success, meshed.status
+    assert meshed.duration_s == pytest.approx(uniform.duration_s, rel=1e-9)  # held
+    assert 3.0 - 1e-6 <= meshed.duration_s <= 5.0 + 1e-6
+    assert not np.allclose(np.diff(meshed.t), np.diff(meshed.t)[0])
+    assert meshed.knot_integration_error < uniform.knot_integration_error
 
 
 def test_knot_schedule():
