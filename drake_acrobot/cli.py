@@ -252,7 +252,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True, help="output folder (replaced whole)")
     p.add_argument("--solver", default="auto", choices=SOLVER_NAMES,
                    help="NLP solver (default auto: snopt, else ipopt, else nlopt)")
-    p.add_argument("--knots", type=int, default=41, help="collocation knots (default 41)")
+    p.add_argument("--knots", type=int,
+                   help="collocation knots (default 41 for 2 links, 81 for 3)")
     p.add_argument("--duration", type=float, help="fixed duration, s (default 4)")
     p.add_argument("--min-duration", type=float, help="free duration: lower bound, s")
     p.add_argument("--max-duration", type=float, help="free duration: upper bound, s")

@@ -13,9 +13,13 @@ costs differ several-fold. The strategy:
    NumPy. The starts advance together, one grid at a time, spread over the machine's
    cores (forked worker processes); after a refinement, starts costing over
    ``PRUNE_RATIO`` times the cheapest wait, and go on only if the others all fail.
-2. *final*: the cheapest start that reached the requested grid is solved once more by
-   the chosen solver, now by ``DirectCollocation`` on the URDF plant, from its (already
-   optimal) knots; if that fails, the next cheapest. If no start got there,
+2. *mesh* (``mesh_tolerance``, on by default): the cheapest start that reached the
+   requested grid has its knots moved (same number) and is re-solved, by IPOPT, until
+   every segment integrated on its own lands within the tolerance of the next knot; on a
+   uniform grid the minimum-effort plans under-resolve the fast elbow flip.
+3. *final*: that start is solved once more by the chosen solver, now by
+   ``DirectCollocation`` on the URDF plant, from its (already optimal) knots; if that
+   fails, the next cheapest start goes through 2 and 3. If no start got there,
    ``retry_starts`` further starts are tried first, with a longer seed budget (and the
    first round's starts whose seed was cut short by the cap, again).
 

@@ -46,7 +46,11 @@ __all__ = [
 ]
 
 DEFAULT_DURATION = 4.0  # s
-DEFAULT_KNOTS = 41
+DEFAULT_KNOTS = {2: 41, 3: 81}
+"""Knots by link count. Measured on the default acrobots and five random ones (masses 0.5-1 kg,
+lengths 0.5-1 m), with the default mesh tolerance: on 41 knots every segment comes within 0.01
+for 4 of 6 2-link plans but 1 of 6 3-link plans (the 3-link flips two elbows fast); on 81
+knots for 6 of 6 3-link plans, the default one in about the time 41 knots take (5 s)."""
 
 
 @dataclass(frozen=True)
@@ -55,7 +59,8 @@ class SwingUpProblem:
 
     Attributes:
         params: the acrobot; ``params.torque_limit`` bounds every input (None: no bound).
-        knots: collocation knots (>= 3).
+        knots: collocation knots (>= 3); None: ``DEFAULT_KNOTS`` for the link count (41 for
+            2 links, 81 for 3).
         duration: fixed duration T, or ``None`` for free T in [min_duration, max_duration].
         min_duration, max_duration: bounds on a free T.
         duration_weight: cost per second of T (only meaningful for a free T).
@@ -64,7 +69,7 @@ class SwingUpProblem:
     """
 
     params: AcrobotParams
-    knots: int = DEFAULT_KNOTS
+    knots: int | None = None
     duration: float | None = DEFAULT_DURATION
     min_duration: float | None = None
     max_duration: float | None = None
@@ -73,6 +78,8 @@ class SwingUpProblem:
     speed_bound: float | None = None
 
     def __post_init__(self) -> None:
+        if self.knots is None:
+            object.__setattr__(self, "knots", DEFAULT_KNOTS.get(self.params.n_links, 81))
         if not isinstance(self.knots, int) or self.knots < 3:
             raise ProblemError(f"knots must be an integer >= 3, got {self.knots!r}")
         if self.duration is not None:
@@ -419,8 +426,9 @@ def _staged(problem, strategy, name, seeder, refiner, progress):
 
 def _refine_mesh(problem, strategy, solver, samples, progress):
     """Move the knots until every segment integrates to within ``mesh_tolerance`` of the next
-    knot, or ``mesh_rounds`` re-solves (by ``solver``, on :mod:`drake_acrobot.transcription`)
-    are spent. A failed re-solve ends the rounds; the mesh with the smallest worst segment
+    knot, or ``mesh_rounds`` moves (each re-solved by ``solver`` on
+    :mod:`drake_acrobot.transcription`) are spent. A move whose re-solve fails is retried
+    half as far; if that fails too, the rounds end. The mesh with the smallest worst segment
     error is kept. A free duration is held at the uniform grid's optimum while the knots
     move.
 
@@ -437,11 +445,18 @@ def _refine_mesh(problem, strategy, solver, samples, progress):
     for _ in range(strategy.mesh_rounds):
         if np.max(errors) <= tol:
             break
-        report, current, errors = _mesh_solve(fixed, strategy, solver, current,
-                                              equidistribute(current[0], errors), progress)
+        t = current[0]
+        moved = equidistribute(t, errors)
+        report, candidate, candidate_errors = _mesh_solve(fixed, strategy, solver, current,
+                                                          moved, progress)
         reports.append(report)
-        if not report.success:
-            break
+        if not report.success:  # once more, half as far
+            report, candidate, candidate_errors = _mesh_solve(
+                fixed, strategy, solver, current, 0.5 * (t + moved), progress)
+            reports.append(report)
+            if not report.success:
+                break
+        current, errors = candidate, candidate_errors
         if np.max(errors) < best[0]:
             best = (float(np.max(errors)), current, current[0])
     return best[1], best[2], reports
@@ -456,8 +471,9 @@ def _mesh_solve(problem, strategy, solver, samples, times, progress):
     program = HermiteSimpson(problem, len(times), times=times)
     program.set_initial_trajectory(*hermite_trajectories(p, *samples))
     begin = time.perf_counter()
-    out = solve_program(program.prog, solver, max_iterations=strategy.max_iterations,
-                        tolerance=strategy.tolerance)
+    out = solve_program(program.prog, solver,
+                        max_iterations=strategy.refine_iterations_for(len(times)),
+                        tolerance=strategy.tolerance, warm_start=True)
     candidate = program.samples(out.result)
     finite = all(np.all(np.isfinite(a)) for a in candidate)
     errors = knot_integration_errors(p, *candidate) if finite else np.array([math.inf])

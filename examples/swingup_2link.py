@@ -4,7 +4,7 @@ from drake_acrobot import default_params
 from drake_acrobot.pipeline import run_swingup
 from drake_acrobot.swingup import SwingUpProblem
 
-run = run_swingup(SwingUpProblem(default_params(2), knots=41, duration=4.0), track=True,
+run = run_swingup(SwingUpProblem(default_params(2)), track=True,
                   out="out/swingup_2link_py", progress=print)
 if not run.plan.success:
     raise SystemExit(f"swing-up failed: {run.plan.status}")

@@ -265,6 +265,22 @@ def test_default_plan_knots_satisfy_the_dynamics(solver):
     assert plan.stages[-1].stage == "final" and plan.stages[-1].solver == solver
 
 
+@pytest.mark.parametrize("solver", ["snopt", pytest.param("ipopt", marks=pytest.mark.slow)])
+def test_default_3link_plan_knots_satisfy_the_dynamics(solver):
+    problem = SwingUpProblem(default_params(3))
+    assert problem.knots == 81  # the 3-link default: 41 knots cannot resolve its elbows
+    plan = plan_swingup(problem, solver=solver)
+    assert plan.success, plan.status
+    assert plan.knots_meet_tolerance, plan.knot_integration_error
+    assert plan.boundary_error < 1e-6 and np.max(np.abs(plan.u)) <= 10.0 + 1e-9
+
+
+def test_default_knots_follow_the_link_count():
+    assert SwingUpProblem(default_params(2)).knots == 41
+    assert SwingUpProblem(default_params(3)).knots == 81
+    assert SwingUpProblem(default_params(3), knots=21).knots == 21
+
+
 def test_a_missed_tolerance_is_reported_not_hidden():
     plan = plan_swingup(SMALL, solver="snopt",
                         strategy=Strategy(seed_starts=3, mesh_tolerance=1e-6, mesh_rounds=1))
