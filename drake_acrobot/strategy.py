@@ -53,7 +53,7 @@ from .transcription import HermiteSimpson, hermite_trajectories
 
 @dataclass(frozen=True)
 class StageReport:
-    """One solver call: stage ("seed", "refine", "final" or "plain"), start index, grid,
+    """One solver call: stage ("seed", "refine", "mesh", "final" or "plain"), start index, grid,
     solver, model ("numpy": :mod:`drake_acrobot.transcription`; "plant":
     ``DirectCollocation`` on the URDF plant), outcome, cost, wall time (s), IPOPT
     iterations (None for other solvers) and function evaluations."""

@@ -79,7 +79,7 @@ class SwingUpProblem:
 
     def __post_init__(self) -> None:
         if self.knots is None:
-            object.__setattr__(self, "knots", DEFAULT_KNOTS.get(self.params.n_links, 81))
+            object.__setattr__(self, "knots", DEFAULT_KNOTS[self.params.n_links])
         if not isinstance(self.knots, int) or self.knots < 3:
             raise ProblemError(f"knots must be an integer >= 3, got {self.knots!r}")
         if self.duration is not None:
