@@ -50,7 +50,8 @@ def main(argv=None) -> int:
         accurate += bool(plan.success and plan.knots_meet_tolerance)
         print(f"{str(p.masses):>14} {str(p.lengths):>14} | {str(plan.success):>5} "
               f"{plan.cost:>8.2f} {plan.solve_time_s:>6.2f} {starts:>6} "
-              f"{plan.knot_integration_error:>8.2g} {str(plan.knots_meet_tolerance):>5}",
+              f"{plan.knot_integration_error:>8.2g} "
+              f"{str(plan.knots_meet_tolerance) if plan.success else '-':>5}",
               flush=True)
     print(f"# solved {solved}/{args.cases}; knots within {args.mesh_tolerance} rad: "
           f"{accurate}/{args.cases}")
