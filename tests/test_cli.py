@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import json
 
+import numpy as np
 import pytest
 from matplotlib.image import imread
 
@@ -112,6 +113,21 @@ def test_swingup_csvs(swingup_dir):
     with open(swingup_dir / "trajectory_dense.csv") as f:
         dense = list(csv.reader(f))
     assert len(dense) == 4002 and float(dense[2][0]) == pytest.approx(0.001)
+
+
+def test_swingup_mesh_tolerance_none_keeps_uniform_knots_and_a_miss_warns(capsys, tmp_path):
+    out = tmp_path / "uniform"
+    code, _, err = run(capsys, "swingup", "--knots", "11", "--mesh-tolerance", "none",
+                       "--solver", "snopt", "--no-animation", "--out", str(out))
+    assert code == 0 and "warning" not in err
+    result = json.loads((out / "result.json").read_text())
+    assert result["knot_tolerance"] is None and result["knots_meet_tolerance"] is None
+    with open(out / "trajectory.csv") as f:
+        t = np.array([float(row[0]) for row in list(csv.reader(f))[1:]])
+    assert np.allclose(np.diff(t), 0.4)
+    code, _, err = run(capsys, "swingup", "--knots", "11", "--mesh-tolerance", "1e-9",
+                       "--solver", "snopt", "--no-animation", "--out", str(tmp_path / "tight"))
+    assert code == 0 and "misses its next knot" in err  # a plan, but told it is not that good
 
 
 def test_swingup_failure_writes_only_the_result(capsys, tmp_path):
