@@ -189,8 +189,9 @@ class SwingUpResult:
     @property
     def knots_meet_tolerance(self) -> bool | None:
         """Whether every segment integrates to within ``knot_tolerance`` of the next knot
-        (None: no tolerance was asked for)."""
-        if self.knot_tolerance is None:
+        (None: no tolerance was asked for, or the plan failed and its knots were never
+        refined)."""
+        if self.knot_tolerance is None or not self.success:
             return None
         return bool(self.knot_integration_error <= self.knot_tolerance)
 

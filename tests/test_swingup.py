@@ -93,7 +93,7 @@ def test_infeasible_torque_limit_reports_failure():
     plan = plan_swingup(SwingUpProblem(weak, knots=11), solver="snopt",
                         strategy=Strategy(seed_starts=2, seed_max_iterations=30,
                                           max_iterations=50))
-    assert not plan.success
+    assert not plan.success and plan.knots_meet_tolerance is None
     assert plan.status.startswith("no start reached 11 knots")
     assert plan.stages[-1].stage != "final"  # nothing to hand to the plant
 
