@@ -464,11 +464,10 @@ def _refine_mesh(problem, strategy, solver, samples, progress):
 
 
 def _mesh_solve(problem, strategy, solver, samples, times, progress):
-    """One re-solve on the knot times ``times`` (scaled to the problem's fixed duration)
+    """One re-solve on the knot times ``times`` (from 0 to the problem's fixed duration)
     from the knots ``samples``; returns (report, knots, segment errors)."""
     p = problem.params
-    times = np.asarray(times, dtype=float) * (problem.duration / times[-1])
-    times[0] = 0.0
+    times = np.asarray(times, dtype=float)
     program = HermiteSimpson(problem, len(times), times=times)
     program.set_initial_trajectory(*hermite_trajectories(p, *samples))
     begin = time.perf_counter()
