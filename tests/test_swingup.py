@@ -265,7 +265,8 @@ def test_default_plan_knots_satisfy_the_dynamics(solver):
     assert plan.stages[-1].stage == "final" and plan.stages[-1].solver == solver
 
 
-@pytest.mark.parametrize("solver", ["snopt", pytest.param("ipopt", marks=pytest.mark.slow)])
+@pytest.mark.parametrize("solver", ["snopt", pytest.param("ipopt", marks=pytest.mark.slow),
+                                    pytest.param("nlopt", marks=pytest.mark.slow)])
 def test_default_3link_plan_knots_satisfy_the_dynamics(solver):
     problem = SwingUpProblem(default_params(3))
     assert problem.knots == 81  # the 3-link default: 41 knots cannot resolve its elbows
