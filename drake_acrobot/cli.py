@@ -45,24 +45,17 @@ def _links(text: str) -> int:
     return n
 
 
-def _torque_limit(text: str) -> float | None:
-    if text.lower() in ("none", "inf", "unlimited"):
-        return None
-    try:
-        return float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"--torque-limit must be a number or 'none', got {text!r}"
-                                         ) from None
-
-
-def _mesh_tolerance(text: str) -> float | None:
-    if text.lower() == "none":
-        return None
-    try:
-        return float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"--mesh-tolerance must be a number or 'none', "
-                                         f"got {text!r}") from None
+def _number_or_none(option: str, nones: tuple[str, ...] = ("none",)):
+    """An argparse type for ``option``: a float, or None for any of ``nones``."""
+    def parse(text: str) -> float | None:
+        if text.lower() in nones:
+            return None
+        try:
+            return float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{option} must be a number or 'none', "
+                                             f"got {text!r}") from None
+    return parse
 
 
 def add_model_arguments(p: argparse.ArgumentParser, *, torque_default: float | None) -> None:
@@ -73,7 +66,8 @@ def add_model_arguments(p: argparse.ArgumentParser, *, torque_default: float | N
     p.add_argument("--masses", type=float, nargs="+", help="tip masses, kg (default all 1)")
     p.add_argument("--lengths", type=float, nargs="+", help="link lengths, m (default all 1)")
     p.add_argument("--gravity", type=float, default=9.81, help="m/s^2 (default 9.81)")
-    p.add_argument("--torque-limit", type=_torque_limit, default=torque_default,
+    p.add_argument("--torque-limit", default=torque_default,
+                   type=_number_or_none("--torque-limit", ("none", "inf", "unlimited")),
                    help=f"|u| bound per actuated joint, N*m, or 'none' (default {torque_default})")
 
 
@@ -261,7 +255,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="cost per second of duration (free duration only)")
     p.add_argument("--angle-bound", type=float, help="|q2..qn| bound, rad")
     p.add_argument("--speed-bound", type=float, help="|v| bound, rad/s")
-    p.add_argument("--mesh-tolerance", type=_mesh_tolerance, default=DEFAULT_MESH_TOLERANCE,
+    p.add_argument("--mesh-tolerance", type=_number_or_none("--mesh-tolerance"),
+                   default=DEFAULT_MESH_TOLERANCE,
                    help="move the knots until each segment, integrated on its own, lands "
                         "within this of the next knot (rad, rad/s; default "
                         f"{DEFAULT_MESH_TOLERANCE:g}), or 'none': uniform knots (faster; "

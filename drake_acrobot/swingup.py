@@ -437,7 +437,7 @@ def _refine_mesh(problem, strategy, solver, samples, progress):
     p, tol = problem.params, strategy.mesh_tolerance
     current = samples
     errors = knot_integration_errors(p, *current)
-    best = (float(np.max(errors)), current, None)
+    best = (float(np.max(errors)), current)
     fixed = problem
     if problem.duration is None:
         fixed = replace(problem, duration=float(current[0][-1]), min_duration=None,
@@ -459,8 +459,9 @@ def _refine_mesh(problem, strategy, solver, samples, progress):
                 break
         current, errors = candidate, candidate_errors
         if np.max(errors) < best[0]:
-            best = (float(np.max(errors)), current, current[0])
-    return best[1], best[2], reports
+            best = (float(np.max(errors)), current)
+    kept = best[1]
+    return kept, (None if kept is samples else kept[0]), reports
 
 
 def _mesh_solve(problem, strategy, solver, samples, times, progress):
