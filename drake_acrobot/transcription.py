@@ -4,8 +4,9 @@ The swing-up strategy (:mod:`drake_acrobot.swingup`) solves many small problems 
 its final one: multi-start seeds on a coarse grid and refinements on finer ones. On the
 ``MultibodyPlant``, ``DirectCollocation`` differentiates one collocation constraint at a
 time through the plant's autodiff (measured: 0.4 ms per constraint for 2 links, 0.6 ms for
-3). This module states the identical transcription as one vector constraint over all
-segments, evaluated in a handful of NumPy calls, with analytic derivatives:
+3). This module states the identical transcription as a few vector constraints, each over a
+block of segments (``SEGMENTS_PER_CONSTRAINT``), evaluated in a handful of NumPy calls, with
+analytic derivatives:
 
 * knots ``t_k = k h``, states ``x_k``, inputs ``u_k`` (first-order hold between knots);
 * per segment, with ``f_k = f(x_k, u_k)``, the collocation point
@@ -102,6 +103,40 @@ class PointMassModel:
         return np.concatenate([x[:, n:], accel @ self.S_inv.T], 1), A, Bu
 
 
+SEGMENTS_PER_CONSTRAINT = 20
+"""Segments per collocation constraint. Drake's solvers hand a Python constraint its variables
+as autodiff scalars carrying dense gradients, so one constraint over every segment moves
+(variables x (variables + rows)) numbers each evaluation; blocks of 20 segments move a fraction
+of that, at a few more NumPy calls. Measured, the same iterates from the same start: 3-link
+81-knot refinement by IPOPT 0.33-0.43 s -> 0.26 s, by SNOPT 0.83-0.91 -> 0.66 s (blocks of 5 or
+10: slower); 2-link 41 knots unchanged (0.09 / 0.12 s)."""
+
+
+class _Block:
+    """Knots ``first .. first + knots - 1`` of the grid and their segments: where x_k, u_k (and
+    h) sit in the block's variable vector (X rows, then U rows, then h), its defect rows, and
+    the gradient sparsity pattern."""
+
+    def __init__(self, first: int, knots: int, nx: int, nu: int, free: bool):
+        self.first, self.knots, self.free = first, knots, free
+        ix = np.arange(knots * nx).reshape(knots, nx)
+        iu = knots * nx + np.arange(knots * nu).reshape(knots, nu)
+        self.ih = knots * (nx + nu)
+        self.nz = self.ih + int(free)
+        self.rows = np.arange((knots - 1) * nx).reshape(knots - 1, nx)
+        # Flat positions in the dense Jacobian of the blocks d/d(x_k, u_k), d/d(x_k+1, u_k+1).
+        near = np.concatenate([ix[:-1], iu[:-1]], axis=1)  # (K-1, nx+nu)
+        far = np.concatenate([ix[1:], iu[1:]], axis=1)
+        self.flat = np.concatenate([(self.rows[:, :, None] * self.nz + c[:, None, :]).ravel()
+                                    for c in (near, far)])
+        cols = np.concatenate([ix[:-1], ix[1:], iu[:-1], iu[1:]], axis=1)  # (K-1, 2nx+2nu)
+        if free:
+            cols = np.concatenate([cols, np.full((knots - 1, 1), self.ih)], axis=1)
+        self.pattern = [(int(r), int(c)) for k in range(knots - 1)
+                        for r in self.rows[k] for c in cols[k]]
+        self.eye = np.eye(self.nz)
+
+
 class HermiteSimpson:
     """The transcription as a ``MathematicalProgram`` (see the module docstring).
 
@@ -131,21 +166,11 @@ class HermiteSimpson:
             self.h = prog.NewContinuousVariables(1, "h")
             prog.AddBoundingBoxConstraint(problem.min_duration / (knots - 1),
                                           problem.max_duration / (knots - 1), self.h)
-        self._vars = np.concatenate([self.X.ravel(), self.U.ravel(),
-                                     [] if self.h is None else self.h])
-        # Columns of x_k, u_k (and h) in the binding's variable vector; defect rows per segment.
-        K, nx, nu = knots, self.nx, self.nu
-        self._ix = np.arange(K * nx).reshape(K, nx)
-        self._iu = K * nx + np.arange(K * nu).reshape(K, nu)
-        self._ih = K * (nx + nu)
-        self._rows = np.arange((K - 1) * nx).reshape(K - 1, nx)
-        # Flat positions in the dense Jacobian of the blocks d/d(x_k, u_k), d/d(x_k+1, u_k+1).
-        nz = len(self._vars)
-        near = np.concatenate([self._ix[:-1], self._iu[:-1]], axis=1)  # (K-1, nx+nu)
-        far = np.concatenate([self._ix[1:], self._iu[1:]], axis=1)
-        self._flat = np.concatenate([(self._rows[:, :, None] * nz + c[:, None, :]).ravel()
-                                     for c in (near, far)])
-        self._eye_z = np.eye(nz)
+        free = self.h is not None
+        self._full = _Block(0, knots, self.nx, self.nu, free)
+        self._blocks = [_Block(a, min(SEGMENTS_PER_CONSTRAINT, knots - 1 - a) + 1, self.nx,
+                               self.nu, free)
+                        for a in range(0, knots - 1, SEGMENTS_PER_CONSTRAINT)]
         self._add_bounds(problem)
         self._add_defects()
         self._add_cost(problem)
@@ -165,16 +190,15 @@ class HermiteSimpson:
                                           self.X[:, n:].ravel())
 
     def _add_defects(self) -> None:
-        K, nx = self.knots, self.nx
-        m = (K - 1) * nx
-        ix, iu, rows = self._ix, self._iu, self._rows
-        cols = np.concatenate([ix[:-1], ix[1:], iu[:-1], iu[1:]], axis=1)  # (K-1, 2nx+2nu)
-        if self.h is not None:
-            cols = np.concatenate([cols, np.full((K - 1, 1), self._ih)], axis=1)
-        pattern = [(int(r), int(c)) for k in range(K - 1) for r in rows[k] for c in cols[k]]
-        constraint = self.prog.AddConstraint(self._evaluate, np.zeros(m), np.zeros(m),
-                                             self._vars, "collocation").evaluator()
-        constraint.SetGradientSparsityPattern(pattern)
+        for block in self._blocks:
+            a, b = block.first, block.first + block.knots
+            variables = np.concatenate([self.X[a:b].ravel(), self.U[a:b].ravel(),
+                                        [] if self.h is None else self.h])
+            m = (block.knots - 1) * self.nx
+            constraint = self.prog.AddConstraint(
+                lambda z, block=block: self._evaluate(block, z), np.zeros(m), np.zeros(m),
+                variables, f"collocation {a}-{b - 1}").evaluator()
+            constraint.SetGradientSparsityPattern(block.pattern)
 
     def _add_cost(self, problem) -> None:
         K, nu = self.knots, self.nu
@@ -193,16 +217,16 @@ class HermiteSimpson:
                 self.prog.AddLinearCost([problem.duration_weight * (K - 1)], 0.0, self.h)
 
     # ------------------------------------------------------------------ evaluation
-    def _split(self, z: np.ndarray):
-        K, nx, nu = self.knots, self.nx, self.nu
-        X = z[: K * nx].reshape(K, nx)
-        U = z[K * nx: K * (nx + nu)].reshape(K, nu)
-        h = self.steps if self.h is None else z[-1]
-        return X, U, h
-
     def defects(self, z: np.ndarray, jacobian: bool = False):
-        """Defects (segment-major, (K-1)*nx) at ``z``; with ``jacobian`` also d/dz (dense)."""
-        X, U, h = self._split(z)
+        """Defects (segment-major, (K-1)*nx) at ``z`` = (X, U[, h]) flattened; with
+        ``jacobian`` also d/dz (dense)."""
+        return self._block_defects(self._full, z, jacobian)
+
+    def _block_defects(self, block: _Block, z: np.ndarray, jacobian: bool):
+        k, nx, nu = block.knots, self.nx, self.nu
+        X = z[: k * nx].reshape(k, nx)
+        U = z[k * nx: k * (nx + nu)].reshape(k, nu)
+        h = self.steps[block.first: block.first + k - 1] if self.h is None else z[-1]
         model = self.model
         if jacobian:
             f, A, Bu = model.dynamics_and_jacobians(X, U)
@@ -216,10 +240,10 @@ class HermiteSimpson:
             return (xdc - model.dynamics(xc, uc)).ravel()
         fc, Ac, Bc = model.dynamics_and_jacobians(xc, uc)
         d = (xdc - fc).ravel()
-        return d, self._jacobian(h, x0, x1, f0, f1, A, Bu, Ac, Bc)
+        return d, self._jacobian(block, h, x0, x1, f0, f1, A, Bu, Ac, Bc)
 
-    def _jacobian(self, h, x0, x1, f0, f1, A, Bu, Ac, Bc) -> np.ndarray:
-        K, nx = self.knots, self.nx
+    def _jacobian(self, block: _Block, h, x0, x1, f0, f1, A, Bu, Ac, Bc) -> np.ndarray:
+        nx = self.nx
         hs = h[:, :, None] if isinstance(h, np.ndarray) else h  # per segment: (K-1, 1, 1)
         AB = np.concatenate([A, Bu], axis=2)  # d f_k / d(x_k, u_k), (K, nx, nx+nu)
         AB0, AB1 = AB[:-1], AB[1:]
@@ -229,19 +253,19 @@ class HermiteSimpson:
         diagonal = np.arange(nx)
         near[:, diagonal, diagonal] -= 1.5 / h
         far[:, diagonal, diagonal] += 1.5 / h
-        J = np.zeros(((K - 1) * nx, len(self._vars)))
-        J.ravel()[self._flat] = np.concatenate([near.ravel(), far.ravel()])
-        if self.h is not None:  # h is the scalar time step here
+        J = np.zeros(((block.knots - 1) * nx, block.nz))
+        J.ravel()[block.flat] = np.concatenate([near.ravel(), far.ravel()])
+        if block.free:  # h is the scalar time step here
             d_h = -1.5 / h**2 * (x1 - x0) - (Ac @ (f0 - f1)[..., None])[..., 0] / 8
-            J[self._rows, self._ih] = d_h
+            J[block.rows, block.ih] = d_h
         return J
 
-    def _evaluate(self, z):
+    def _evaluate(self, block: _Block, z):
         if z.dtype != object:
-            return self.defects(z)
+            return self._block_defects(block, z, False)
         value, dz = ExtractValue(z).ravel(), ExtractGradient(z)
-        d, J = self.defects(value, jacobian=True)
-        if not (dz.shape == self._eye_z.shape and np.array_equal(dz, self._eye_z)):
+        d, J = self._block_defects(block, value, True)
+        if not (dz.shape == (block.nz, block.nz) and np.array_equal(dz, block.eye)):
             J = J @ dz
         return InitializeAutoDiff(d, J).ravel()
 

@@ -10,7 +10,12 @@ from drake_acrobot import AcrobotParams, default_params
 from drake_acrobot import equations as eq
 from drake_acrobot.plant import load_acrobot
 from drake_acrobot.swingup import SwingUpProblem, _build
-from drake_acrobot.transcription import HermiteSimpson, PointMassModel, hermite_trajectories
+from drake_acrobot.transcription import (
+    SEGMENTS_PER_CONSTRAINT,
+    HermiteSimpson,
+    PointMassModel,
+    hermite_trajectories,
+)
 
 
 def _random_params(n, rng, **kwargs):
@@ -93,13 +98,14 @@ def test_defects_equal_direct_collocation_on_the_plant(n, uniform):
     assert np.allclose(ours.sample_times(), np.concatenate([[0], np.cumsum(steps)]))
 
 
-@pytest.mark.parametrize("free", [False, True])
-def test_defect_jacobian_and_autodiff_path_match_finite_differences(free):
+@pytest.mark.parametrize(("free", "knots"), [(False, 6), (True, 6), (False, 45), (True, 45)])
+def test_defect_jacobian_and_autodiff_path_match_finite_differences(free, knots):
+    # 45 knots: three collocation constraints of up to SEGMENTS_PER_CONSTRAINT segments.
     rng = np.random.default_rng(3)
-    program = HermiteSimpson(_problem(default_params(3), knots=6, free=free), 6)
-    binding = [b for b in program.prog.GetAllConstraints()
-               if b.evaluator().get_description() == "collocation"][0]
-    z = rng.normal(size=binding.variables().size)
+    program = HermiteSimpson(_problem(default_params(3), knots=knots, free=free), knots)
+    full = [v.get_id() for v in np.concatenate([program.X.ravel(), program.U.ravel(),
+                                                [] if program.h is None else program.h])]
+    z = rng.normal(size=len(full))
     if free:
         z[-1] = 0.5  # h, s
     d, J = program.defects(z, jacobian=True)
@@ -109,12 +115,27 @@ def test_defect_jacobian_and_autodiff_path_match_finite_differences(free):
         e[i] = 1e-6
         numeric[:, i] = (program.defects(z + e) - program.defects(z - e)) / 2e-6
     assert np.max(np.abs(J - numeric)) < 1e-6 * np.max(np.abs(J))
-    # Drake's solvers call the constraint with autodiff; a non-identity seed is chained.
-    assert np.allclose(ExtractGradient(binding.evaluator().Eval(InitializeAutoDiff(z))), J)
-    seed = rng.normal(size=(len(z), 3))
-    chained = binding.evaluator().Eval(InitializeAutoDiff(z, seed))
-    assert np.allclose(ExtractGradient(chained), J @ seed)
-    assert np.allclose(binding.evaluator().Eval(z), d)
+    # The program's collocation constraints, in segment order, make up d and J; Drake's
+    # solvers call them with autodiff, and a non-identity seed is chained.
+    bindings = [b for b in program.prog.GetAllConstraints()
+                if b.evaluator().get_description().startswith("collocation")]
+    assert len(bindings) == -(-(knots - 1) // SEGMENTS_PER_CONSTRAINT)
+    values, gradient, chained, row = [], [], [], 0
+    for b in bindings:
+        columns = [full.index(v.get_id()) for v in b.variables()]
+        zb = z[columns]
+        values.append(b.evaluator().Eval(zb))
+        rows = np.zeros((b.evaluator().num_outputs(), len(z)))
+        rows[:, columns] = ExtractGradient(b.evaluator().Eval(InitializeAutoDiff(zb)))
+        gradient.append(rows)
+        seed = rng.normal(size=(len(zb), 3))
+        expected = J[row:row + len(values[-1])][:, columns] @ seed
+        row += len(values[-1])
+        chained.append(np.allclose(
+            ExtractGradient(b.evaluator().Eval(InitializeAutoDiff(zb, seed))), expected))
+    assert np.allclose(np.concatenate(values), d)
+    assert np.allclose(np.vstack(gradient), J)
+    assert all(chained)
 
 
 def test_effort_cost_is_the_trapezoid_integral_for_fixed_and_free_duration():
