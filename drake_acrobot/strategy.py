@@ -111,6 +111,8 @@ class Strategy:
             the uniform grid only (faster, but where the elbow whips round a segment or two
             may miss by a tenth of a radian or more).
         mesh_rounds: cap on those re-solves.
+        refiner: the solver of the refinements ("snopt", "ipopt" or "nlopt"); None: see
+            :meth:`refiner_for`.
         retry_starts: if no start reaches the requested grid, this many further starts
             are tried before the plan is reported failed (0: none); they, and the first
             round's starts whose seed IPOPT's cap ended, get ``RETRY_SEED_FACTOR`` times
@@ -130,6 +132,7 @@ class Strategy:
     workers: int | None = None
     mesh_tolerance: float | None = DEFAULT_MESH_TOLERANCE
     mesh_rounds: int = 8
+    refiner: str | None = None
     retry_starts: int = 12
 
     def __post_init__(self) -> None:
@@ -143,6 +146,9 @@ class Strategy:
                                                     and self.mesh_tolerance > 0):
             raise ProblemError(f"Strategy.mesh_tolerance must be None or finite and > 0, "
                                f"got {self.mesh_tolerance!r}")
+        if self.refiner is not None and self.refiner not in REFINERS:
+            raise ProblemError(f"Strategy.refiner must be None or one of {', '.join(REFINERS)}, "
+                               f"got {self.refiner!r}")
         if not isinstance(self.retry_starts, int) or self.retry_starts < 0:
             raise ProblemError(f"Strategy.retry_starts must be an integer >= 0, "
                                f"got {self.retry_starts!r}")
@@ -166,6 +172,20 @@ class Strategy:
         bounded = problem.angle_bound is not None or problem.speed_bound is not None
         return 60 if bounded else 40
 
+    def refiner_for(self, problem, available: Sequence[str], fallback: str) -> str:
+        """The refinements' solver: ``refiner`` if set, else SNOPT for 2 links and IPOPT for
+        more (``fallback``, the final solve's solver, where that one is not ``available``).
+
+        Measured with every start carried to the requested grid (6 starts, default and five
+        random acrobots, masses 0.5-1 kg, lengths 0.5-1 m): on 3 links (81 knots) IPOPT's
+        refinements took less time for 6 of 6 acrobots (in all 5.9 s against SNOPT's 10.6 s
+        for the default one) and ended cheaper for 5 of 6 (default: 89.3 against 147.2), with
+        more starts getting through; on 2 links (41 knots) SNOPT's paths end in the cheaper
+        optimum for the default acrobot (76.5 against IPOPT's 208.3), IPOPT's for 2 of 5 others.
+        """
+        wanted = self.refiner or ("snopt" if problem.params.n_links <= 2 else "ipopt")
+        return wanted if wanted in available else fallback
+
     def for_retry(self, problem) -> Strategy:
         """This strategy with the retry round's longer seed budget."""
         return replace(self, seed_max_iterations=math.ceil(
@@ -177,6 +197,8 @@ class Strategy:
         problem needs about 180 evaluations to converge at 81 knots, 30-160 at 21-41)."""
         return max(self.refine_max_iterations, round(self.refine_max_iterations * (knots - 1) / 40))
 
+
+REFINERS = ("snopt", "ipopt", "nlopt")
 
 PRUNE_RATIO = 1.5
 """Paths costing more than this times the cheapest after a refinement wait (see

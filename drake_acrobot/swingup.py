@@ -370,7 +370,7 @@ def plan_swingup(
     else:
         have = available_solvers()
         seed_solver = "ipopt" if "ipopt" in have else name
-        refiner = "snopt" if "snopt" in have else name
+        refiner = strategy.refiner_for(problem, have, name)
         answer, stages = _staged(problem, strategy, name, seed_solver, refiner, progress)
     wall = time.perf_counter() - start
     tolerance = strategy.mesh_tolerance if strategy.use_seed else None

@@ -167,10 +167,23 @@ def test_workers_fall_back_to_one_process_where_forking_is_unsafe(monkeypatch):
     (dict(mesh_tolerance=0.0), "mesh_tolerance"), (dict(mesh_tolerance=float("nan")),
                                                    "mesh_tolerance"),
     (dict(mesh_rounds=0), "mesh_rounds"), (dict(retry_starts=-1), "retry_starts"),
+    (dict(refiner="cplex"), "refiner"),
 ])
 def test_bad_strategies(kwargs, words):
     with pytest.raises(ProblemError, match=words):
         Strategy(**kwargs)
+
+
+def test_refinements_by_snopt_for_two_links_and_ipopt_for_more():
+    two, three = (SwingUpProblem(default_params(n)) for n in (2, 3))
+    every = ["snopt", "ipopt", "nlopt"]
+    assert Strategy().refiner_for(two, every, "nlopt") == "snopt"
+    assert Strategy().refiner_for(three, every, "nlopt") == "ipopt"
+    assert Strategy(refiner="ipopt").refiner_for(two, every, "nlopt") == "ipopt"
+    assert Strategy().refiner_for(three, ["snopt", "nlopt"], "snopt") == "snopt"  # no IPOPT
+    plan = plan_swingup(SwingUpProblem(default_params(3), knots=11), solver="snopt",
+                        strategy=FAST)
+    assert {s.solver for s in plan.stages if s.stage == "refine"} == {"ipopt"}
 
 
 def test_plain_strategy_is_one_solve_from_the_straight_line():
