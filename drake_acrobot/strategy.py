@@ -36,11 +36,12 @@ from __future__ import annotations
 import math
 import multiprocessing
 import os
+import queue
 import sys
 import threading
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from pydrake.trajectories import PiecewisePolynomial
@@ -343,7 +344,7 @@ def run_paths(problem, strategy: Strategy, seeder: str, refiner: str,
         schedule = schedule + schedule  # seed, then polish on the same grid
     workers = min(usable_workers(strategy), len(starts))
     pool = multiprocessing.get_context("fork").Pool(workers) if workers > 1 else None
-    run = _Run(problem, strategy, seeder, refiner, schedule, pool, say,
+    run = _Run(problem, strategy, seeder, refiner, schedule, pool, workers, say,
                {j: Path(j, (), None, False) for j in starts})
     try:
         run.advance(0, starts)
@@ -355,7 +356,14 @@ def run_paths(problem, strategy: Strategy, seeder: str, refiner: str,
 
 @dataclass
 class _Run:
-    """The state of one :func:`run_paths` call: every start's path so far."""
+    """The state of one :func:`run_paths` call: every start's path so far, and the stages run.
+
+    Stages are keyed by (start, level in ``schedule``). With a pool, a worker that has no
+    stage the paths need yet runs one they will probably need next (:meth:`_ahead`) instead
+    of idling: the cheapest successful stage at the finest grid reached has its successor run
+    early. That changes no result, only when it is ready, since a stage depends on nothing but
+    its start and the stage before it; a stage run early and then not needed is dropped.
+    """
 
     problem: object
     strategy: Strategy
@@ -363,16 +371,16 @@ class _Run:
     refiner: str
     schedule: list[int]
     pool: object  # a multiprocessing pool, or None: in this process
+    workers: int
     say: Callable[[str], None] | None
     paths: dict[int, Path]
+    done: dict = field(default_factory=dict)  # (start, level) -> (report, samples)
+    running: dict = field(default_factory=dict)  # (start, level) -> AsyncResult
+    finished: queue.Queue = field(default_factory=queue.Queue)
 
     def stage(self, level: int, group: list[int]) -> list[int]:
         """Run ``group``'s stages on ``schedule[level]``; return the starts that succeeded."""
-        jobs = [(self.problem, self.strategy, j, self.schedule[level],
-                 self.paths[j].samples if level else None, self.seeder, self.refiner)
-                for j in group]
-        done = (self.pool.map(_run_stage_job, jobs, 1) if self.pool is not None
-                else map(_run_stage_job, jobs))
+        done = self._results([(j, level) for j in group])
         last = level == len(self.schedule) - 1
         for j, (report, samples) in zip(group, done, strict=True):
             if self.say is not None:
@@ -380,6 +388,47 @@ class _Run:
             self.paths[j] = Path(j, self.paths[j].stages + (report,), samples,
                                  report.success and last)
         return [j for j in group if self.paths[j].stages[-1].success]
+
+    def _job(self, key):
+        j, level = key
+        previous = self.done[(j, level - 1)][1] if level else None
+        return (self.problem, self.strategy, j, self.schedule[level], previous, self.seeder,
+                self.refiner)
+
+    def _results(self, keys: list) -> list:
+        """The stages ``keys`` (each one's predecessor done), run where not done yet."""
+        if self.pool is None:
+            for key in keys:
+                if key not in self.done:
+                    self.done[key] = _run_stage_job(self._job(key))
+        while any(key not in self.done for key in keys):
+            needed = [k for k in keys if k not in self.done and k not in self.running]
+            while len(self.running) < self.workers and (needed or self._ahead()):
+                self._submit(needed.pop(0) if needed else self._ahead())
+            key, value, error = self.finished.get()
+            del self.running[key]
+            if error is not None:
+                raise error
+            self.done[key] = value
+        return [self.done[key] for key in keys]
+
+    def _submit(self, key) -> None:
+        put = self.finished.put
+        self.running[key] = self.pool.apply_async(
+            _run_stage_job, (self._job(key),), callback=lambda v: put((key, v, None)),
+            error_callback=lambda e: put((key, None, e)))
+
+    def _ahead(self):
+        """The stage to run early: the successor of the cheapest successful stage on the
+        finest grid reached whose successor is neither done nor running; None if none."""
+        last = len(self.schedule) - 1
+        ready = [(-level, report.cost, j) for (j, level), (report, _) in self.done.items()
+                 if report.success and level < last and (j, level + 1) not in self.done
+                 and (j, level + 1) not in self.running]
+        if not ready:
+            return None
+        level, _, j = min(ready)
+        return (j, 1 - level)
 
     def advance(self, level: int, group: list[int]) -> bool:
         """Carry ``group`` from ``schedule[level]`` on; True if any reached the last grid."""

@@ -152,6 +152,43 @@ def test_dear_paths_wait_and_go_on_only_if_the_others_fail(monkeypatch):
     assert calls[-3:] == [(0, 41), (1, 41), (2, 41)]  # the held start went on last
 
 
+def test_stages_run_ahead_on_idle_workers_change_no_path(monkeypatch, tmp_path):
+    # Start 2's 21-knot stage is slow, so an idle worker runs start 1's 41-knot stage (and
+    # maybe held start 3's) early; the paths must be those of one process, stage for stage.
+    import time as time_module
+
+    import drake_acrobot.strategy as strategy_module
+
+    problem = SwingUpProblem(default_params(2), knots=41)
+    costs = {(j, 11): 50.0 for j in range(3)}
+    costs.update({(0, 21): 10.0, (1, 21): 14.0, (2, 21): 16.0, (0, 41): 9.0, (1, 41): None,
+                  (2, 41): 8.0})
+    run_paths, _ = _scripted_stages(monkeypatch, costs)
+    fake = strategy_module.run_stage
+
+    def logged(problem, strategy, start, knots, *rest):
+        with open(tmp_path / "log", "a") as log:
+            log.write(f"{start} {knots} begin {time_module.monotonic()}\n")
+        if (start, knots) == (1, 21):
+            time_module.sleep(0.5)
+        out = fake(problem, strategy, start, knots, *rest)
+        with open(tmp_path / "log", "a") as log:
+            log.write(f"{start} {knots} end {time_module.monotonic()}\n")
+        return out
+
+    monkeypatch.setattr(strategy_module, "run_stage", logged)
+    one = run_paths(problem, Strategy(seed_starts=3, workers=1), "ipopt", "snopt")
+    (tmp_path / "log").unlink()
+    two = run_paths(problem, Strategy(seed_starts=3, workers=2), "ipopt", "snopt")
+    assert [(p.stages, p.complete) for p in two] == [(p.stages, p.complete) for p in one]
+    assert [p.complete for p in two] == [True, False, False]  # start 3 held at 21 knots
+    assert two[2].stages[-1].knots == 21
+    if usable_workers(Strategy(workers=2)) == 2:
+        times = {(int(a), int(k), what): float(t) for a, k, what, t in
+                 (line.split() for line in (tmp_path / "log").read_text().splitlines())}
+        assert times[(0, 41, "begin")] < times[(1, 21, "end")]  # ran ahead
+
+
 def test_workers_fall_back_to_one_process_where_forking_is_unsafe(monkeypatch):
     import threading
 
