@@ -81,6 +81,14 @@ IPOPT_WARM_START = {"mu_strategy": "monotone", "mu_init": 1e-6, "bound_push": 1e
 
 NLOPT_WARM_XTOL = 1e-6
 
+NLOPT_WARM_CONSTRAINT_TOL = 1e-6
+"""NLopt's constraint tolerance from a warm start (if looser than the one asked for). SLSQP
+only stops on a small step if its iterate satisfies every constraint to this; from the 3-link
+plan's meshed knots (feasible to 1e-8 already) its steps keep leaving 1e-8, and it ran into
+its evaluation cap (100 evaluations, 190 s, cost unchanged to 1e-10); with 1e-6 it stops after
+27 evaluations (48 s; each SLSQP iteration factors a dense 648-variable problem, about 1.2 s).
+1e-6 still holds the goal to the 1e-6 the swing-up promises."""
+
 
 def _options(name: str, log: Path, max_iterations: int, tolerance: float,
              warm_start: bool) -> SolverOptions:
@@ -108,7 +116,8 @@ def _options(name: str, log: Path, max_iterations: int, tolerance: float,
                 opts.SetOption(sid, key, value)
     elif name == "nlopt":
         opts.SetOption(sid, "max_eval", 50 * max_iterations)
-        opts.SetOption(sid, "constraint_tol", tolerance)
+        opts.SetOption(sid, "constraint_tol",
+                       max(tolerance, NLOPT_WARM_CONSTRAINT_TOL) if warm_start else tolerance)
         # From an optimum, SLSQP creeps on for ~200 evaluations to a 1e-8 relative step
         # (14 s for the 3-link final solve on the plant); 1e-6 stops it in about 6.
         opts.SetOption(sid, "xtol_rel", NLOPT_WARM_XTOL if warm_start else 1e-8)
@@ -150,7 +159,8 @@ def solve_program(
 
     ``warm_start``: the initial guess is (nearly) optimal already; IPOPT then starts with
     a tiny barrier parameter (``IPOPT_WARM_START``) and NLopt stops at a relative step of
-    ``NLOPT_WARM_XTOL``; SNOPT needs no such hint.
+    ``NLOPT_WARM_XTOL`` with constraints held to ``NLOPT_WARM_CONSTRAINT_TOL`` (where
+    ``tolerance`` is tighter); SNOPT needs no such hint.
     ``heartbeat(evaluations, elapsed_s)`` is called at most every ``heartbeat_s`` seconds
     during the solve.
 
