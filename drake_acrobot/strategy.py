@@ -275,12 +275,14 @@ def equidistribute(t: np.ndarray, errors: np.ndarray, floor: float = 0.05) -> np
 @dataclass(frozen=True)
 class Path:
     """One start carried as far as it got: its stages and the last stage's knots
-    ``(t (K,), x (K, nx), u (K, nu))``; ``complete`` if it reached the requested grid."""
+    ``(t (K,), x (K, nx), u (K, nu))``; ``complete`` if it reached the requested grid;
+    ``polished``: what :func:`run_paths`' ``polish`` made of those knots, where it ran."""
 
     start: int
     stages: tuple[StageReport, ...]
     samples: tuple[np.ndarray, np.ndarray, np.ndarray] | None
     complete: bool
+    polished: object = None
 
     @property
     def cost(self) -> float:
@@ -317,6 +319,19 @@ def _run_stage_job(args):
     return run_stage(*args)
 
 
+_OUTBOX = None  # in a worker process: the queue its polish progress lines go to
+
+
+def _set_outbox(outbox) -> None:
+    global _OUTBOX
+    _OUTBOX = outbox
+
+
+def _run_polish_job(polish, key, samples):
+    say = None if _OUTBOX is None else (lambda line: _OUTBOX.put((key, line)))
+    return polish(samples, say)
+
+
 def usable_workers(strategy: Strategy) -> int:
     """Worker processes to use: 1 where forking is not safe (not Linux, other threads
     running, or inside a daemonic worker), else ``strategy.workers`` or one per core."""
@@ -329,7 +344,8 @@ def usable_workers(strategy: Strategy) -> int:
 
 def run_paths(problem, strategy: Strategy, seeder: str, refiner: str,
               say: Callable[[str], None] | None = None,
-              starts: Sequence[int] | None = None) -> list[Path]:
+              starts: Sequence[int] | None = None,
+              polish: Callable | None = None) -> list[Path]:
     """Every start's path (``starts``: default the first ``seed_starts``), in start order.
 
     The starts advance together, grid by grid (:func:`knot_schedule`), each grid's stages
@@ -337,17 +353,31 @@ def run_paths(problem, strategy: Strategy, seeder: str, refiner: str,
     requested grid, paths costing more than ``PRUNE_RATIO`` times the cheapest are held
     back; they go on only if none of the others reaches the requested grid. The answer
     depends on the starts alone, never on the number of workers.
+
+    ``polish(samples, say)`` (picklable; e.g. the mesh refinement), if given, is applied to
+    the cheapest complete path's knots, its result kept in that path's ``polished``; with
+    workers it may start as soon as that path is complete, while others still run.
     """
     starts = list(range(strategy.seed_starts) if starts is None else starts)
     schedule = knot_schedule(strategy.seed_knots, problem.knots)
     if len(schedule) == 1:
         schedule = schedule + schedule  # seed, then polish on the same grid
     workers = min(usable_workers(strategy), len(starts))
-    pool = multiprocessing.get_context("fork").Pool(workers) if workers > 1 else None
+    pool = outbox = None
+    if workers > 1:
+        context = multiprocessing.get_context("fork")
+        outbox = context.SimpleQueue()
+        pool = context.Pool(workers, initializer=_set_outbox, initargs=(outbox,))
     run = _Run(problem, strategy, seeder, refiner, schedule, pool, workers, say,
-               {j: Path(j, (), None, False) for j in starts})
+               {j: Path(j, (), None, False) for j in starts}, polish=polish, outbox=outbox)
     try:
         run.advance(0, starts)
+        complete = sorted((p for p in run.paths.values() if p.complete),
+                          key=lambda p: (p.cost, p.start))
+        if polish is not None and complete:
+            j = complete[0].start
+            (value,) = run._results([(j, len(schedule))])
+            run.paths[j] = replace(run.paths[j], polished=value)
     finally:
         if pool is not None:
             pool.terminate()
@@ -374,9 +404,12 @@ class _Run:
     workers: int
     say: Callable[[str], None] | None
     paths: dict[int, Path]
+    polish: Callable | None = None  # applied to complete paths as level len(schedule)
+    outbox: object = None  # the workers' polish progress lines: (key, line)
     done: dict = field(default_factory=dict)  # (start, level) -> (report, samples)
     running: dict = field(default_factory=dict)  # (start, level) -> AsyncResult
     finished: queue.Queue = field(default_factory=queue.Queue)
+    lines: dict = field(default_factory=dict)  # polish progress lines not yet shown, by key
 
     def stage(self, level: int, group: list[int]) -> list[int]:
         """Run ``group``'s stages on ``schedule[level]``; return the starts that succeeded."""
@@ -390,45 +423,73 @@ class _Run:
         return [j for j in group if self.paths[j].stages[-1].success]
 
     def _job(self, key):
+        """(function, argument) of stage ``key``: a seed or refinement, or the polish."""
         j, level = key
         previous = self.done[(j, level - 1)][1] if level else None
-        return (self.problem, self.strategy, j, self.schedule[level], previous, self.seeder,
-                self.refiner)
+        if level == len(self.schedule):
+            return _run_polish_job, (self.polish, key, previous)
+        return _run_stage_job, ((self.problem, self.strategy, j, self.schedule[level],
+                                 previous, self.seeder, self.refiner),)
 
     def _results(self, keys: list) -> list:
         """The stages ``keys`` (each one's predecessor done), run where not done yet."""
         if self.pool is None:
             for key in keys:
                 if key not in self.done:
-                    self.done[key] = _run_stage_job(self._job(key))
+                    function, args = self._job(key)
+                    if function is _run_polish_job:
+                        self.done[key] = self.polish(args[2], self.say)
+                    else:
+                        self.done[key] = function(*args)
         while any(key not in self.done for key in keys):
             needed = [k for k in keys if k not in self.done and k not in self.running]
             while len(self.running) < self.workers and (needed or self._ahead()):
                 self._submit(needed.pop(0) if needed else self._ahead())
-            key, value, error = self.finished.get()
+            self._show(keys)
+            try:
+                key, value, error = self.finished.get(timeout=0.1)
+            except queue.Empty:
+                continue
             del self.running[key]
             if error is not None:
                 raise error
             self.done[key] = value
+        self._show(keys)
         return [self.done[key] for key in keys]
+
+    def _show(self, keys) -> None:
+        """Pass on the workers' polish lines: now for ``keys``, later for the others."""
+        while self.outbox is not None and not self.outbox.empty():
+            key, line = self.outbox.get()
+            self.lines.setdefault(key, []).append(line)
+        for key in keys:
+            for line in self.lines.pop(key, []):
+                if self.say is not None:
+                    self.say(line)
 
     def _submit(self, key) -> None:
         put = self.finished.put
+        function, args = self._job(key)
         self.running[key] = self.pool.apply_async(
-            _run_stage_job, (self._job(key),), callback=lambda v: put((key, v, None)),
+            function, args, callback=lambda v: put((key, v, None)),
             error_callback=lambda e: put((key, None, e)))
 
     def _ahead(self):
         """The stage to run early: the successor of the cheapest successful stage on the
-        finest grid reached whose successor is neither done nor running; None if none."""
-        last = len(self.schedule) - 1
-        ready = [(-level, report.cost, j) for (j, level), (report, _) in self.done.items()
+        finest grid reached (a complete path's successor: its polish) whose successor is
+        neither done nor running; None if none."""
+        last = len(self.schedule) - 1 + (self.polish is not None)
+        ready = [(-level, report.cost, j) for (j, level), (report, _) in self._stages()
                  if report.success and level < last and (j, level + 1) not in self.done
                  and (j, level + 1) not in self.running]
         if not ready:
             return None
         level, _, j = min(ready)
         return (j, 1 - level)
+
+    def _stages(self):
+        """The seeds' and refinements' (key, (report, samples)) done so far."""
+        return [(k, v) for k, v in self.done.items() if k[1] < len(self.schedule)]
 
     def advance(self, level: int, group: list[int]) -> bool:
         """Carry ``group`` from ``schedule[level]`` on; True if any reached the last grid."""

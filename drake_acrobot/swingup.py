@@ -18,6 +18,7 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
+from functools import partial
 
 import numpy as np
 from pydrake.planning import DirectCollocation
@@ -379,7 +380,9 @@ def plan_swingup(
 
 def _staged(problem, strategy, name, seeder, refiner, progress):
     """Every start's path, then the final solve on the plant from the cheapest complete one."""
-    paths = run_paths(problem, strategy, seeder, refiner, progress)
+    polish = (None if strategy.mesh_tolerance is None
+              else partial(_refine_mesh, problem, strategy, seeder))
+    paths = run_paths(problem, strategy, seeder, refiner, progress, polish=polish)
     stages = [report for path in paths for report in path.stages]
     if not any(p.complete for p in paths) and strategy.retry_starts > 0:
         retry = strategy.for_retry(problem)
@@ -390,17 +393,16 @@ def _staged(problem, strategy, name, seeder, refiner, progress):
             progress(f"no start reached {problem.knots} knots; trying {len(starts)} more starts "
                      f"({len(capped)} again) with seeds capped at {retry.seed_max_iterations} "
                      f"iterations")
-        again = run_paths(problem, retry, seeder, refiner, progress, starts=starts)
+        again = run_paths(problem, retry, seeder, refiner, progress, starts=starts,
+                          polish=polish)
         stages += [report for path in again for report in path.stages]
         paths = [p for p in paths if p.start not in capped] + again
     complete = sorted((p for p in paths if p.complete), key=lambda p: (p.cost, p.start))
     for path in complete:
         samples, times = path.samples, None
-        if strategy.mesh_tolerance is not None:
-            if problem.duration is None and progress is not None:
-                progress(f"mesh: duration held at {samples[0][-1]:.4g} s (the uniform grid's "
-                         f"optimum) while the knots move")
-            samples, times, reports = _refine_mesh(problem, strategy, seeder, samples, progress)
+        if polish is not None:
+            polished = path.polished if path.polished is not None else polish(samples, progress)
+            samples, times, reports = polished
             stages.extend(reports)
         x_traj, u_traj = hermite_trajectories(problem.params, *samples)
         program, out, report = _solve_on_plant(problem, strategy, name, problem.knots, x_traj,
@@ -442,6 +444,9 @@ def _refine_mesh(problem, strategy, solver, samples, progress):
     if problem.duration is None:
         fixed = replace(problem, duration=float(current[0][-1]), min_duration=None,
                         max_duration=None)
+        if progress is not None:
+            progress(f"mesh: duration held at {fixed.duration:.4g} s (the uniform grid's "
+                     f"optimum) while the knots move")
     reports = []
     for _ in range(strategy.mesh_rounds):
         if np.max(errors) <= tol:

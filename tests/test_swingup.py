@@ -189,6 +189,27 @@ def test_stages_run_ahead_on_idle_workers_change_no_path(monkeypatch, tmp_path):
         assert times[(0, 41, "begin")] < times[(1, 21, "end")]  # ran ahead
 
 
+def _scripted_polish(samples, say):
+    if say is not None:
+        say(f"polishing {len(samples[0])} knots")
+    return ("polished", len(samples[0]))
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_the_cheapest_complete_path_is_polished_and_its_progress_shown(monkeypatch, workers):
+    problem = SwingUpProblem(default_params(2), knots=41)
+    costs = {(j, 11): 50.0 for j in range(3)}
+    costs.update({(0, 21): 10.0, (1, 21): 11.0, (2, 21): 30.0, (0, 41): 9.0, (1, 41): 8.0})
+    run_paths, _ = _scripted_stages(monkeypatch, costs)
+    lines = []
+    paths = run_paths(problem, Strategy(seed_starts=3, workers=workers), "ipopt", "snopt",
+                      lines.append, polish=_scripted_polish)
+    assert [p.polished for p in paths] == [None, ("polished", 41), None]  # start 2: cost 8
+    assert lines.count("polishing 41 knots") == 1
+    assert lines.index("polishing 41 knots") > max(i for i, line in enumerate(lines)
+                                                   if "41 knots" in line and "refine" in line)
+
+
 def test_workers_fall_back_to_one_process_where_forking_is_unsafe(monkeypatch):
     import threading
 
