@@ -2,8 +2,9 @@
 
 What a solver pays per point: (p) ``DirectCollocation`` on the URDF ``MultibodyPlant``,
 one constraint per segment, differentiated by Drake's autodiff; (n) the package's NumPy
-transcription (:mod:`drake_acrobot.transcription`): one vector constraint, analytic
-derivatives, called from Drake through pydrake with autodiff in and out. Both are timed
+transcription (:mod:`drake_acrobot.transcription`): one vector constraint per block of
+``SEGMENTS_PER_CONSTRAINT`` segments, analytic derivatives, called from Drake through pydrake
+with autodiff in and out. Both are timed
 here through ``Evaluator.Eval`` with autodiff inputs seeded by the identity, as Drake's
 SNOPT/IPOPT/NLopt interfaces call them, interleaved repeat by repeat; medians and the
 ratio p/n are printed. (From Python, the plant's per-segment calls add about 10 us each of
@@ -39,12 +40,14 @@ def _plant_bindings(problem, knots):
     return (plant, context, dircol), bindings, inputs
 
 
-def _numpy_binding(problem, knots):
+def _numpy_bindings(problem, knots):
     program = HermiteSimpson(problem, knots)
-    binding = [b for b in program.prog.GetAllConstraints()
-               if b.evaluator().get_description() == "collocation"][0]
-    z = np.random.default_rng(0).uniform(-1, 1, binding.variables().size)
-    return program, binding, InitializeAutoDiff(z).ravel()
+    bindings = [b for b in program.prog.GetAllConstraints()
+                if b.evaluator().get_description().startswith("collocation")]
+    rng = np.random.default_rng(0)
+    inputs = [InitializeAutoDiff(rng.uniform(-1, 1, b.variables().size)).ravel()
+              for b in bindings]
+    return program, bindings, inputs
 
 
 def main(argv=None) -> int:
@@ -57,7 +60,7 @@ def main(argv=None) -> int:
         for knots in args.knots:
             problem = SwingUpProblem(default_params(n), knots=knots)
             _keep, bindings, inputs = _plant_bindings(problem, knots)
-            _program, binding, z = _numpy_binding(problem, knots)
+            _program, blocks, block_inputs = _numpy_bindings(problem, knots)
             tp, tn = [], []
             for _ in range(args.repeats):
                 start = time.perf_counter()
@@ -65,7 +68,8 @@ def main(argv=None) -> int:
                     b.evaluator().Eval(zi)
                 tp.append(time.perf_counter() - start)
                 start = time.perf_counter()
-                binding.evaluator().Eval(z)
+                for b, zi in zip(blocks, block_inputs, strict=True):
+                    b.evaluator().Eval(zi)
                 tn.append(time.perf_counter() - start)
             mp, mn = statistics.median(tp) * 1e3, statistics.median(tn) * 1e3
             print(f"{n:>5} {knots:>5} | {mp:>12.2f} | {mn:>12.2f} | {mp / mn:>5.1f}", flush=True)

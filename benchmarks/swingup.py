@@ -12,7 +12,8 @@ For each link count, knot count and solver, in one run and interleaved repeat by
       transcription in CasADi, solved by IPOPT with an exact Hessian from the straight line.
 
 Prints median wall time, successes and median cost per cell, (a)'s median worst segment error
-(rad, rad/s), and the ratios (b)/(u), (u)/(c), (a)/(u) and (a1)/(u) of median times.
+(rad, rad/s), and the ratios (b)/(a), (a)/(c), (b)/(u), (u)/(c), (a)/(u) and (a1)/(u) of
+median times.
 Problem: hanging to upright, fixed 4 s, |u| <= 10 N*m, unit masses and lengths.
 
     python benchmarks/swingup.py                       # the full matrix (long: tens of minutes)
@@ -83,7 +84,7 @@ def main(argv=None) -> int:
     header = (f"{'links':>5} {'knots':>5} {'solver':>6} | {'(a) s':>7} {'ok':>5} {'cost':>8} "
               f"{'worst':>7} | {'(u) s':>7} {'ok':>5} {'cost':>8} | {'(a1) s':>7} {'ok':>5} | "
               f"{'(b) s':>7} {'ok':>5} {'cost':>8} | {'(c) s':>7} {'ok':>5} {'cost':>8} | "
-              f"{'b/u':>6} {'u/c':>6} {'a/u':>5} {'a1/u':>5}")
+              f"{'b/a':>6} {'a/c':>6} {'b/u':>6} {'u/c':>6} {'a/u':>5} {'a1/u':>5}")
     print(header)
     nan = (float("nan"), 0, 0, float("nan"))
     for n in args.links:
@@ -111,8 +112,8 @@ def main(argv=None) -> int:
                       f"{worst:>7.1e} | {tu:>7.2f} {oku:>2}/{nu:<2} {cu:>8.2f} | "
                       f"{t1:>7.2f} {ok1:>2}/{n1:<2} | "
                       f"{tb:>7.2f} {okb:>2}/{nb:<2} {cb:>8.2f} | {tc:>7.2f} {okc:>2}/{nc:<2} "
-                      f"{cc:>8.2f} | {tb / tu:>6.2f} {tu / tc:>6.1f} {ta / tu:>5.2f} "
-                      f"{t1 / tu:>5.2f}", flush=True)
+                      f"{cc:>8.2f} | {tb / ta:>6.2f} {ta / tc:>6.2f} {tb / tu:>6.2f} "
+                      f"{tu / tc:>6.2f} {ta / tu:>5.2f} {t1 / tu:>5.2f}", flush=True)
     return 0
 
 
