@@ -8,15 +8,17 @@ costs differ several-fold. The strategy:
    perturbations, :func:`seed_guesses`). Each start is solved on a coarse grid
    (``seed_knots``, 11 by default) by IPOPT, which gets feasible from poor guesses more
    often than SNOPT here; then, resampled, on ``2 * seed_knots - 1`` knots and so on up
-   to the requested knots, by SNOPT (the fastest from a warm start). All of these run on
-   :mod:`drake_acrobot.transcription`, Drake's ``DirectCollocation`` transcription in
-   NumPy. The starts advance together, one grid at a time, spread over the machine's
-   cores (forked worker processes); after a refinement, starts costing over
+   to the requested knots, by the refiner (:meth:`Strategy.refiner_for`: SNOPT for 2 links,
+   IPOPT for 3). All of these run on :mod:`drake_acrobot.transcription`, Drake's
+   ``DirectCollocation`` transcription in NumPy. The starts advance together, one grid at a
+   time, spread over the machine's cores (forked worker processes; a worker with no stage
+   needed yet runs the likeliest next one early); after a refinement, starts costing over
    ``PRUNE_RATIO`` times the cheapest wait, and go on only if the others all fail.
 2. *mesh* (``mesh_tolerance``, on by default): the cheapest start that reached the
    requested grid has its knots moved (same number) and is re-solved, by IPOPT, until
    every segment integrated on its own lands within the tolerance of the next knot; on a
-   uniform grid the minimum-effort plans under-resolve the fast elbow flip.
+   uniform grid the minimum-effort plans under-resolve the fast elbow flip. This runs in a
+   worker as soon as that start is complete (``run_paths``' ``polish``).
 3. *final*: that start is solved once more by the chosen solver, now by
    ``DirectCollocation`` on the URDF plant, from its (already optimal) knots; if that
    fails, the next cheapest start goes through 2 and 3. If no start got there,
@@ -97,7 +99,7 @@ class Strategy:
         seed: random seed of the perturbed guesses.
         seed_max_iterations: IPOPT's cap per seed; None: see :meth:`seed_iterations_for`.
         seed_tolerance: constraint tolerance of the seeds.
-        refine_max_iterations: cap per refinement (SNOPT major iterations) up to 41 knots;
+        refine_max_iterations: cap per refinement (SNOPT major or IPOPT iterations) up to 41 knots;
             finer grids get proportionally more (:meth:`refine_iterations_for`).
         max_iterations: cap of the final solve.
         tolerance: constraint tolerance of refinements and the final solve.
@@ -282,7 +284,7 @@ class Path:
     stages: tuple[StageReport, ...]
     samples: tuple[np.ndarray, np.ndarray, np.ndarray] | None
     complete: bool
-    polished: object = None
+    polished: tuple | None = None
 
     @property
     def cost(self) -> float:
@@ -433,18 +435,19 @@ class _Run:
 
     def _results(self, keys: list) -> list:
         """The stages ``keys`` (each one's predecessor done), run where not done yet."""
-        if self.pool is None:
+        if self.pool is None:  # in this process, in order; the polish speaks for itself
             for key in keys:
                 if key not in self.done:
                     function, args = self._job(key)
-                    if function is _run_polish_job:
-                        self.done[key] = self.polish(args[2], self.say)
-                    else:
-                        self.done[key] = function(*args)
+                    self.done[key] = (self.polish(args[2], self.say)
+                                      if function is _run_polish_job else function(*args))
         while any(key not in self.done for key in keys):
             needed = [k for k in keys if k not in self.done and k not in self.running]
-            while len(self.running) < self.workers and (needed or self._ahead()):
-                self._submit(needed.pop(0) if needed else self._ahead())
+            while len(self.running) < self.workers:
+                key = needed.pop(0) if needed else self._ahead()
+                if key is None:
+                    break
+                self._submit(key)
             self._show(keys)
             try:
                 key, value, error = self.finished.get(timeout=0.1)

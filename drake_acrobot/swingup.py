@@ -50,8 +50,8 @@ DEFAULT_DURATION = 4.0  # s
 DEFAULT_KNOTS = {2: 41, 3: 81}
 """Knots by link count. Measured on the default acrobots and five random ones (masses 0.5-1 kg,
 lengths 0.5-1 m), with the default mesh tolerance: on 41 knots every segment comes within 0.01
-for 4 of 6 2-link plans but 1 of 6 3-link plans (the 3-link flips two elbows fast); on 81
-knots for 6 of 6 3-link plans, the default one in about the time 41 knots take (5 s)."""
+for 4 of 6 2-link plans but none of the 6 3-link plans (the 3-link flips two elbows fast; worst
+0.017-1); on 81 knots for 6 of 6 3-link plans, the default one in about 3 s."""
 
 
 @dataclass(frozen=True)

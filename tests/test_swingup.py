@@ -47,6 +47,24 @@ def test_each_solver_solves_the_small_problem(small_plans, name):
     assert plan.knots == 11
 
 
+def test_nlopt_from_a_warm_start_holds_constraints_to_1e6_where_asked_for_tighter():
+    # SLSQP stalls at 1e-8 from the meshed 3-link knots (see NLOPT_WARM_CONSTRAINT_TOL).
+    from pathlib import Path
+
+    from drake_acrobot.solvers import NLOPT_WARM_CONSTRAINT_TOL, _options
+
+    def constraint_tol(tolerance, warm_start):
+        options = _options("nlopt", Path("unused.log"), 10, tolerance, warm_start)
+        return options.options["NLopt"]["constraint_tol"]
+
+    assert NLOPT_WARM_CONSTRAINT_TOL == 1e-6
+    assert constraint_tol(1e-8, warm_start=False) == 1e-8
+    assert constraint_tol(1e-8, warm_start=True) == 1e-6
+    assert constraint_tol(1e-9, warm_start=True) == 1e-6
+    assert constraint_tol(1e-7, warm_start=True) == 1e-6
+    assert constraint_tol(1e-5, warm_start=True) == 1e-5  # a looser request stands
+
+
 def test_solvers_agree_on_the_cost(small_plans):
     costs = [plan.cost for plan in small_plans.values()]
     assert max(costs) / min(costs) - 1 < 0.01, costs
