@@ -485,7 +485,7 @@ def _mesh_solve(problem, strategy, solver, samples, times, progress):
     errors = knot_integration_errors(p, *candidate) if finite else np.array([math.inf])
     report = StageReport.of("mesh", None, len(times), solver, "numpy", out,
                             time.perf_counter() - begin, finite=finite,
-                            note=f", worst segment error {np.max(errors):.2g}")
+                            note=f", worst segment error {np.max(errors):.3g}")
     if progress is not None:
         progress(report.describe())
     return report, candidate, errors
