@@ -442,7 +442,8 @@ class _Run:
                     self.done[key] = (self.polish(args[2], self.say)
                                       if function is _run_polish_job else function(*args))
         while any(key not in self.done for key in keys):
-            needed = [k for k in keys if k not in self.done and k not in self.running]
+            needed = [k for k in self._sure(keys) + keys
+                      if k not in self.done and k not in self.running]
             while len(self.running) < self.workers:
                 key = needed.pop(0) if needed else self._ahead()
                 if key is None:
@@ -459,6 +460,14 @@ class _Run:
             self.done[key] = value
         self._show(keys)
         return [self.done[key] for key in keys]
+
+    def _sure(self, keys) -> list:
+        """Stages certain to be needed after ``keys``, to run before the rest of ``keys``:
+        while seeds run, the first refinement of every seed that succeeded (no seed is held
+        back), so that a start's path goes on at once instead of after every seed."""
+        if not all(level == 0 for _, level in keys):
+            return []
+        return [(j, 1) for j, _ in keys if (j, 0) in self.done and self.done[(j, 0)][0].success]
 
     def _show(self, keys) -> None:
         """Pass on the workers' polish lines: now for ``keys``, later for the others."""

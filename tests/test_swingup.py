@@ -207,6 +207,36 @@ def test_stages_run_ahead_on_idle_workers_change_no_path(monkeypatch, tmp_path):
         assert times[(0, 41, "begin")] < times[(1, 21, "end")]  # ran ahead
 
 
+def test_a_seed_that_succeeded_is_refined_before_the_next_seed_starts(monkeypatch, tmp_path):
+    # Every successful seed is refined next (none is held back), so a free worker refines
+    # start 2 before seeding start 3 while start 1's slow seed still runs; same paths.
+    import time as time_module
+
+    import drake_acrobot.strategy as strategy_module
+
+    problem = SwingUpProblem(default_params(2), knots=21)
+    costs = {**{(j, 11): 50.0 for j in range(4)}, **{(j, 21): 10.0 + j for j in range(4)}}
+    run_paths, _ = _scripted_stages(monkeypatch, costs)
+    fake = strategy_module.run_stage
+
+    def logged(problem, strategy, start, knots, *rest):
+        with open(tmp_path / "log", "a") as log:
+            log.write(f"{start} {knots} {time_module.monotonic()}\n")
+        if (start, knots) == (0, 11):
+            time_module.sleep(0.5)
+        return fake(problem, strategy, start, knots, *rest)
+
+    monkeypatch.setattr(strategy_module, "run_stage", logged)
+    one = run_paths(problem, Strategy(seed_starts=4, workers=1), "ipopt", "snopt")
+    (tmp_path / "log").unlink()
+    two = run_paths(problem, Strategy(seed_starts=4, workers=2), "ipopt", "snopt")
+    assert [(p.stages, p.complete) for p in two] == [(p.stages, p.complete) for p in one]
+    if usable_workers(Strategy(workers=2)) == 2:
+        begun = {(int(a), int(k)): float(t) for a, k, t in
+                 (line.split() for line in (tmp_path / "log").read_text().splitlines())}
+        assert begun[(1, 21)] < begun[(2, 11)]
+
+
 def _scripted_polish(samples, say):
     if say is not None:
         say(f"polishing {len(samples[0])} knots")
