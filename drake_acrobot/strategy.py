@@ -11,8 +11,9 @@ costs differ several-fold. The strategy:
    to the requested knots, by the refiner (:meth:`Strategy.refiner_for`: SNOPT for 2 links,
    IPOPT for 3). All of these run on :mod:`drake_acrobot.transcription`, Drake's
    ``DirectCollocation`` transcription in NumPy. The starts advance together, one grid at a
-   time, spread over the machine's cores (forked worker processes; a worker with no stage
-   needed yet runs the likeliest next one early); after a refinement, starts costing over
+   time, spread over the machine's cores (forked worker processes; a seed that succeeded is
+   refined before the next seed starts, and a worker with no stage needed yet runs the
+   likeliest next one early); after a refinement, starts costing over
    ``PRUNE_RATIO`` times the cheapest wait, and go on only if the others all fail.
 2. *mesh* (``mesh_tolerance``, on by default): the cheapest start that reached the
    requested grid has its knots moved (same number) and is re-solved, by IPOPT, until
@@ -390,11 +391,12 @@ def run_paths(problem, strategy: Strategy, seeder: str, refiner: str,
 class _Run:
     """The state of one :func:`run_paths` call: every start's path so far, and the stages run.
 
-    Stages are keyed by (start, level in ``schedule``). With a pool, a worker that has no
-    stage the paths need yet runs one they will probably need next (:meth:`_ahead`) instead
-    of idling: the cheapest successful stage at the finest grid reached has its successor run
-    early. That changes no result, only when it is ready, since a stage depends on nothing but
-    its start and the stage before it; a stage run early and then not needed is dropped.
+    Stages are keyed by (start, level in ``schedule``). With a pool, stages certain to be
+    needed go first (:meth:`_sure`), then the ones asked for, and a worker that has none of
+    those runs a stage the paths will probably need next (:meth:`_ahead`) instead of idling:
+    the cheapest successful stage at the finest grid reached has its successor run early.
+    That changes no result, only when it is ready, since a stage depends on nothing but its
+    start and the stage before it; a stage run early and then not needed is dropped.
     """
 
     problem: object
