@@ -170,71 +170,65 @@ def test_dear_paths_wait_and_go_on_only_if_the_others_fail(monkeypatch):
     assert calls[-3:] == [(0, 41), (1, 41), (2, 41)]  # the held start went on last
 
 
-def test_stages_run_ahead_on_idle_workers_change_no_path(monkeypatch, tmp_path):
-    # Start 2's 21-knot stage is slow, so an idle worker runs start 1's 41-knot stage (and
-    # maybe held start 3's) early; the paths must be those of one process, stage for stage.
+def _logged_stages(monkeypatch, tmp_path, costs, slow):
+    """:func:`_scripted_stages` whose stages log when they begin and end (to a file, so worker
+    processes log too) and whose stage ``slow`` (start, knots) takes 0.5 s. Returns
+    (run_paths, the log file, a function reading {(start, knots, "begin"|"end"): time})."""
     import time as time_module
 
     import drake_acrobot.strategy as strategy_module
 
+    run_paths, _ = _scripted_stages(monkeypatch, costs)
+    fake, log = strategy_module.run_stage, tmp_path / "log"
+
+    def logged(problem, strategy, start, knots, *rest):
+        with open(log, "a") as out:
+            out.write(f"{start} {knots} begin {time_module.monotonic()}\n")
+        if (start, knots) == slow:
+            time_module.sleep(0.5)
+        result = fake(problem, strategy, start, knots, *rest)
+        with open(log, "a") as out:
+            out.write(f"{start} {knots} end {time_module.monotonic()}\n")
+        return result
+
+    def times():
+        return {(int(j), int(k), what): float(t)
+                for j, k, what, t in (line.split() for line in log.read_text().splitlines())}
+
+    monkeypatch.setattr(strategy_module, "run_stage", logged)
+    return run_paths, log, times
+
+
+def test_stages_run_ahead_on_idle_workers_change_no_path(monkeypatch, tmp_path):
+    # Start 2's 21-knot stage is slow, so an idle worker runs start 1's 41-knot stage (and
+    # maybe held start 3's) early; the paths must be those of one process, stage for stage.
     problem = SwingUpProblem(default_params(2), knots=41)
     costs = {(j, 11): 50.0 for j in range(3)}
     costs.update({(0, 21): 10.0, (1, 21): 14.0, (2, 21): 16.0, (0, 41): 9.0, (1, 41): None,
                   (2, 41): 8.0})
-    run_paths, _ = _scripted_stages(monkeypatch, costs)
-    fake = strategy_module.run_stage
-
-    def logged(problem, strategy, start, knots, *rest):
-        with open(tmp_path / "log", "a") as log:
-            log.write(f"{start} {knots} begin {time_module.monotonic()}\n")
-        if (start, knots) == (1, 21):
-            time_module.sleep(0.5)
-        out = fake(problem, strategy, start, knots, *rest)
-        with open(tmp_path / "log", "a") as log:
-            log.write(f"{start} {knots} end {time_module.monotonic()}\n")
-        return out
-
-    monkeypatch.setattr(strategy_module, "run_stage", logged)
+    run_paths, log, times = _logged_stages(monkeypatch, tmp_path, costs, slow=(1, 21))
     one = run_paths(problem, Strategy(seed_starts=3, workers=1), "ipopt", "snopt")
-    (tmp_path / "log").unlink()
+    log.unlink()
     two = run_paths(problem, Strategy(seed_starts=3, workers=2), "ipopt", "snopt")
     assert [(p.stages, p.complete) for p in two] == [(p.stages, p.complete) for p in one]
     assert [p.complete for p in two] == [True, False, False]  # start 3 held at 21 knots
     assert two[2].stages[-1].knots == 21
     if usable_workers(Strategy(workers=2)) == 2:
-        times = {(int(a), int(k), what): float(t) for a, k, what, t in
-                 (line.split() for line in (tmp_path / "log").read_text().splitlines())}
-        assert times[(0, 41, "begin")] < times[(1, 21, "end")]  # ran ahead
+        assert times()[(0, 41, "begin")] < times()[(1, 21, "end")]  # ran ahead
 
 
 def test_a_seed_that_succeeded_is_refined_before_the_next_seed_starts(monkeypatch, tmp_path):
     # Every successful seed is refined next (none is held back), so a free worker refines
     # start 2 before seeding start 3 while start 1's slow seed still runs; same paths.
-    import time as time_module
-
-    import drake_acrobot.strategy as strategy_module
-
     problem = SwingUpProblem(default_params(2), knots=21)
     costs = {**{(j, 11): 50.0 for j in range(4)}, **{(j, 21): 10.0 + j for j in range(4)}}
-    run_paths, _ = _scripted_stages(monkeypatch, costs)
-    fake = strategy_module.run_stage
-
-    def logged(problem, strategy, start, knots, *rest):
-        with open(tmp_path / "log", "a") as log:
-            log.write(f"{start} {knots} {time_module.monotonic()}\n")
-        if (start, knots) == (0, 11):
-            time_module.sleep(0.5)
-        return fake(problem, strategy, start, knots, *rest)
-
-    monkeypatch.setattr(strategy_module, "run_stage", logged)
+    run_paths, log, times = _logged_stages(monkeypatch, tmp_path, costs, slow=(0, 11))
     one = run_paths(problem, Strategy(seed_starts=4, workers=1), "ipopt", "snopt")
-    (tmp_path / "log").unlink()
+    log.unlink()
     two = run_paths(problem, Strategy(seed_starts=4, workers=2), "ipopt", "snopt")
     assert [(p.stages, p.complete) for p in two] == [(p.stages, p.complete) for p in one]
     if usable_workers(Strategy(workers=2)) == 2:
-        begun = {(int(a), int(k)): float(t) for a, k, t in
-                 (line.split() for line in (tmp_path / "log").read_text().splitlines())}
-        assert begun[(1, 21)] < begun[(2, 11)]
+        assert times()[(1, 21, "begin")] < times()[(2, 11, "begin")]
 
 
 def _scripted_polish(samples, say):
