@@ -25,6 +25,8 @@ always Drake's ``DirectCollocation`` on the plant.
 
 from __future__ import annotations
 
+from functools import cached_property
+
 import numpy as np
 from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
 from pydrake.solvers import MathematicalProgram
@@ -132,9 +134,18 @@ class _Block:
         cols = np.concatenate([ix[:-1], ix[1:], iu[:-1], iu[1:]], axis=1)  # (K-1, 2nx+2nu)
         if free:
             cols = np.concatenate([cols, np.full((knots - 1, 1), self.ih)], axis=1)
-        self.pattern = [(int(r), int(c)) for k in range(knots - 1)
-                        for r in self.rows[k] for c in cols[k]]
-        self.eye = np.eye(self.nz)
+        self._cols = cols
+
+    @cached_property
+    def pattern(self) -> list[tuple[int, int]]:
+        """(row, column) of every gradient entry that can be nonzero."""
+        return [(int(r), int(c)) for k in range(self.knots - 1)
+                for r in self.rows[k] for c in self._cols[k]]
+
+    @cached_property
+    def eye(self) -> np.ndarray:
+        """The identity seed Drake's solvers pass (checked, so that any other is chained)."""
+        return np.eye(self.nz)
 
 
 class HermiteSimpson:
