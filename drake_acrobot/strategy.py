@@ -345,6 +345,12 @@ def usable_workers(strategy: Strategy) -> int:
     return max(1, min(wanted, strategy.seed_starts))
 
 
+def cheapest_first(paths) -> list[Path]:
+    """The complete paths, cheapest first (ties: lower start): the order in which they are
+    polished and solved on the plant."""
+    return sorted((p for p in paths if p.complete), key=lambda p: (p.cost, p.start))
+
+
 def run_paths(problem, strategy: Strategy, seeder: str, refiner: str,
               say: Callable[[str], None] | None = None,
               starts: Sequence[int] | None = None,
@@ -375,8 +381,7 @@ def run_paths(problem, strategy: Strategy, seeder: str, refiner: str,
                {j: Path(j, (), None, False) for j in starts}, polish=polish, outbox=outbox)
     try:
         run.advance(0, starts)
-        complete = sorted((p for p in run.paths.values() if p.complete),
-                          key=lambda p: (p.cost, p.start))
+        complete = cheapest_first(run.paths.values())
         if polish is not None and complete:
             j = complete[0].start
             (value,) = run._results([(j, len(schedule))])

@@ -35,6 +35,7 @@ from .strategy import (
     PLAIN,
     StageReport,
     Strategy,
+    cheapest_first,
     equidistribute,
     run_paths,
     seed_guesses,
@@ -397,7 +398,7 @@ def _staged(problem, strategy, name, seeder, refiner, progress):
                           polish=polish)
         stages += [report for path in again for report in path.stages]
         paths = [p for p in paths if p.start not in capped] + again
-    complete = sorted((p for p in paths if p.complete), key=lambda p: (p.cost, p.start))
+    complete = cheapest_first(paths)
     for path in complete:
         samples, times = path.samples, None
         if polish is not None:
