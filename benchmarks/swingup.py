@@ -9,11 +9,13 @@ For each link count, knot count and solver, in one run and interleaved repeat by
   (a1) (u) in one process (``Strategy(workers=1)``: what one core gives);
   (b) plain ``DirectCollocation`` from a straight-line guess (``Strategy.PLAIN``), iteration-capped;
   (c) where ``casadi`` is installed (``pip install -e '.[bench]'``), the same Hermite-Simpson
-      transcription in CasADi, solved by IPOPT with an exact Hessian from the straight line.
+      transcription in CasADi, solved by IPOPT with an exact Hessian from the straight line
+      (:mod:`casadi_hs`): its wall time including CasADi's build of the problem, and (ci)
+      IPOPT's solve alone.
 
 Prints median wall time, successes and median cost per cell, (a)'s median worst segment error
-(rad, rad/s), and the ratios (b)/(a), (a)/(c), (b)/(u), (u)/(c), (a)/(u) and (a1)/(u) of
-median times.
+(rad, rad/s), and the ratios (b)/(a), (a)/(c), (a)/(ci), (b)/(u), (u)/(c), (a)/(u) and
+(a1)/(u) of median times.
 Problem: hanging to upright, fixed 4 s, |u| <= 10 N*m, unit masses and lengths.
 
     python benchmarks/swingup.py                       # the full matrix (long: tens of minutes)
@@ -35,7 +37,7 @@ from drake_acrobot.params import DEFAULT_MESH_TOLERANCE  # noqa: E402
 from drake_acrobot.swingup import PLAIN, Strategy, SwingUpProblem, plan_swingup  # noqa: E402
 
 try:
-    from casadi_hs import solve_swingup_casadi  # noqa: E402
+    from casadi_hs import check_dynamics, solve_swingup_casadi  # noqa: E402
 except ImportError:  # casadi is an optional bench extra
     solve_swingup_casadi = None
 
@@ -55,9 +57,9 @@ def run_b(problem, solver, max_iterations):
 
 
 def run_c(problem):
-    ok, cost, wall, _x, _u = solve_swingup_casadi(problem.params, knots=problem.knots,
-                                                  duration=problem.duration)
-    return ok, cost, wall
+    c = solve_swingup_casadi(problem.params, knots=problem.knots, duration=problem.duration,
+                             torque_limit=problem.params.torque_limit)
+    return c.success, c.cost, c.build_s + c.solve_s, c.solve_s
 
 
 def summarize(samples):
@@ -79,12 +81,16 @@ def main(argv=None) -> int:
     parser.add_argument("--skip-serial", action="store_true", help="skip (a1)")
     args = parser.parse_args(argv)
     have_c = solve_swingup_casadi is not None
+    if have_c:
+        for n in args.links:
+            check_dynamics(default_params(n))  # the closed form against the Lagrangian
     print(f"# swing-up benchmark: repeats={args.repeats}, casadi {'yes' if have_c else 'no'}",
           flush=True)
     header = (f"{'links':>5} {'knots':>5} {'solver':>6} | {'(a) s':>7} {'ok':>5} {'cost':>8} "
               f"{'worst':>7} | {'(u) s':>7} {'ok':>5} {'cost':>8} | {'(a1) s':>7} {'ok':>5} | "
-              f"{'(b) s':>7} {'ok':>5} {'cost':>8} | {'(c) s':>7} {'ok':>5} {'cost':>8} | "
-              f"{'b/a':>6} {'a/c':>6} {'b/u':>6} {'u/c':>6} {'a/u':>5} {'a1/u':>5}")
+              f"{'(b) s':>7} {'ok':>5} {'cost':>8} | {'(c) s':>7} {'(ci) s':>7} {'ok':>5} "
+              f"{'cost':>8} | "
+              f"{'b/a':>6} {'a/c':>6} {'a/ci':>6} {'b/u':>6} {'u/c':>6} {'a/u':>5} {'a1/u':>5}")
     print(header)
     nan = (float("nan"), 0, 0, float("nan"))
     for n in args.links:
@@ -108,11 +114,14 @@ def main(argv=None) -> int:
                 t1, ok1, n1, _ = summarize(a1) if a1 else nan
                 tb, okb, nb, cb = summarize(b) if b else nan
                 tc, okc, nc, cc = summarize(c_samples) if c_samples else nan
+                tci = (statistics.median(s[3] for s in c_samples) if c_samples
+                       else float("nan"))
                 print(f"{n:>5} {knots:>5} {solver:>6} | {ta:>7.2f} {oka:>2}/{na:<2} {ca:>8.2f} "
                       f"{worst:>7.1e} | {tu:>7.2f} {oku:>2}/{nu:<2} {cu:>8.2f} | "
                       f"{t1:>7.2f} {ok1:>2}/{n1:<2} | "
-                      f"{tb:>7.2f} {okb:>2}/{nb:<2} {cb:>8.2f} | {tc:>7.2f} {okc:>2}/{nc:<2} "
-                      f"{cc:>8.2f} | {tb / ta:>6.2f} {ta / tc:>6.2f} {tb / tu:>6.2f} "
+                      f"{tb:>7.2f} {okb:>2}/{nb:<2} {cb:>8.2f} | {tc:>7.2f} {tci:>7.2f} "
+                      f"{okc:>2}/{nc:<2} {cc:>8.2f} | {tb / ta:>6.2f} {ta / tc:>6.2f} "
+                      f"{ta / tci:>6.2f} {tb / tu:>6.2f} "
                       f"{tu / tc:>6.2f} {ta / tu:>5.2f} {t1 / tu:>5.2f}", flush=True)
     return 0
 
