@@ -345,6 +345,33 @@ def usable_workers(strategy: Strategy) -> int:
     return max(1, min(wanted, strategy.seed_starts))
 
 
+POOL_STOP_GRACE_S = 2.0
+"""How long :func:`stop_pool` lets ``Pool.terminate`` work before it kills stragglers, s."""
+
+
+def stop_pool(pool) -> None:
+    """Stop ``pool`` now, its running stages included (they are not needed any more).
+
+    ``Pool.terminate`` sends SIGTERM to the workers and then waits for each. Seen once (3-link
+    default, a timing script; not reproduced in 18 runs since): a worker whose signal mask had
+    SIGTERM blocked, cause unknown, ran on, finished its stage, then waited for the task queue
+    that ``terminate`` holds, and both hung for good. So ``terminate`` runs in a helper
+    thread, and whatever worker is still alive after ``POOL_STOP_GRACE_S`` gets SIGKILL, which
+    cannot be blocked. Should ``terminate`` still not return, it is left behind (a daemon
+    thread, which also keeps later plans of this process in one process:
+    :func:`usable_workers`) rather than hang the caller."""
+    workers = list(getattr(pool, "_pool", ()))  # its processes (no public accessor before 3.14)
+    stopper = threading.Thread(target=pool.terminate, name="drake_acrobot pool stop",
+                               daemon=True)
+    stopper.start()
+    stopper.join(POOL_STOP_GRACE_S)
+    if stopper.is_alive():
+        for process in workers:
+            if process.is_alive():
+                process.kill()
+        stopper.join(POOL_STOP_GRACE_S)
+
+
 def cheapest_first(paths) -> list[Path]:
     """The complete paths, cheapest first (ties: lower start): the order in which they are
     polished and solved on the plant."""
@@ -388,7 +415,7 @@ def run_paths(problem, strategy: Strategy, seeder: str, refiner: str,
             run.paths[j] = replace(run.paths[j], polished=value)
     finally:
         if pool is not None:
-            pool.terminate()
+            stop_pool(pool)
     return [run.paths[j] for j in starts]
 
 

@@ -514,3 +514,34 @@ def test_no_workers_off_linux(monkeypatch):
 
     monkeypatch.setattr(sys, "platform", "darwin")
     assert usable_workers(Strategy(workers=2)) == 1
+
+
+def _sleep_deaf_to_sigterm(marker):
+    import signal
+    import time as time_module
+
+    signal.pthread_sigmask(signal.SIG_BLOCK, [signal.SIGTERM])
+    marker.write_text("SIGTERM blocked")
+    time_module.sleep(60)
+
+
+def test_stopping_the_pool_kills_a_worker_that_ignores_sigterm(tmp_path):
+    # Pool.terminate alone would wait for this worker for the whole minute (and, had the
+    # stage ended, for ever: it would then wait on the task queue that terminate holds).
+    import multiprocessing
+    import time as time_module
+
+    from drake_acrobot.strategy import POOL_STOP_GRACE_S, stop_pool
+
+    marker = tmp_path / "started"
+    pool = multiprocessing.get_context("fork").Pool(2)
+    workers = list(pool._pool)
+    pool.apply_async(_sleep_deaf_to_sigterm, (marker,))
+    deadline = time_module.monotonic() + 10
+    while not marker.exists() and time_module.monotonic() < deadline:
+        time_module.sleep(0.01)
+    assert marker.exists()
+    begin = time_module.monotonic()
+    stop_pool(pool)
+    assert time_module.monotonic() - begin < POOL_STOP_GRACE_S + 5
+    assert not any(w.is_alive() for w in workers)
