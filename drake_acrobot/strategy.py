@@ -428,7 +428,8 @@ class _Run:
     those runs a stage the paths will probably need next (:meth:`_ahead`) instead of idling:
     the cheapest successful stage at the finest grid reached has its successor run early.
     That changes no result, only when it is ready, since a stage depends on nothing but its
-    start and the stage before it; a stage run early and then not needed is dropped.
+    start and the stage before it; a stage run early and then not needed is dropped, and so is
+    its failure (an exception it raised surfaces only if the stage turns out to be needed).
     """
 
     problem: object
@@ -443,6 +444,7 @@ class _Run:
     polish: Callable | None = None  # applied to complete paths as level len(schedule)
     outbox: object = None  # the workers' polish progress lines: (key, line)
     done: dict = field(default_factory=dict)  # (start, level) -> (report, samples)
+    failed: dict = field(default_factory=dict)  # (start, level) -> the exception it raised
     running: dict = field(default_factory=dict)  # (start, level) -> AsyncResult
     finished: queue.Queue = field(default_factory=queue.Queue)
     lines: dict = field(default_factory=dict)  # polish progress lines not yet shown, by key
@@ -476,8 +478,11 @@ class _Run:
                     self.done[key] = (self.polish(args[2], self.say)
                                       if function is _run_polish_job else function(*args))
         while any(key not in self.done for key in keys):
+            for key in keys:  # a stage run early and then not needed is dropped, errors too
+                if key in self.failed:
+                    raise self.failed[key]
             needed = [k for k in self._sure(keys) + keys
-                      if k not in self.done and k not in self.running]
+                      if not any(k in d for d in (self.done, self.running, self.failed))]
             while len(self.running) < self.workers:
                 key = needed.pop(0) if needed else self._ahead()
                 if key is None:
@@ -490,8 +495,9 @@ class _Run:
                 continue
             del self.running[key]
             if error is not None:
-                raise error
-            self.done[key] = value
+                self.failed[key] = error
+            else:
+                self.done[key] = value
         self._show(keys)
         return [self.done[key] for key in keys]
 
@@ -526,8 +532,8 @@ class _Run:
         neither done nor running; None if none."""
         last = len(self.schedule) - 1 + (self.polish is not None)
         ready = [(-level, report.cost, j) for (j, level), (report, _) in self._stages()
-                 if report.success and level < last and (j, level + 1) not in self.done
-                 and (j, level + 1) not in self.running]
+                 if report.success and level < last
+                 and not any((j, level + 1) in d for d in (self.done, self.running, self.failed))]
         if not ready:
             return None
         level, _, j = min(ready)

@@ -217,6 +217,22 @@ def test_stages_run_ahead_on_idle_workers_change_no_path(monkeypatch, tmp_path):
         assert times()[(0, 41, "begin")] < times()[(1, 21, "end")]  # ran ahead
 
 
+def test_a_stage_run_ahead_that_fails_is_dropped_if_not_needed(monkeypatch, tmp_path):
+    # While start 2's slow 41-knot stage runs, the idle worker runs held start 3's early; it
+    # raises (no scripted cost), but start 3 is never needed, so the run goes on.
+    problem = SwingUpProblem(default_params(2), knots=41)
+    costs = {(j, 11): 50.0 for j in range(3)}
+    costs.update({(0, 21): 10.0, (1, 21): 11.0, (2, 21): 30.0, (0, 41): 9.0, (1, 41): 8.0})
+    run_paths, log, times = _logged_stages(monkeypatch, tmp_path, costs, slow=(1, 41))
+    one = run_paths(problem, Strategy(seed_starts=3, workers=1), "ipopt", "snopt")
+    log.unlink()
+    two = run_paths(problem, Strategy(seed_starts=3, workers=2), "ipopt", "snopt")
+    assert [(p.stages, p.complete) for p in two] == [(p.stages, p.complete) for p in one]
+    assert [p.complete for p in two] == [True, True, False]
+    if usable_workers(Strategy(workers=2)) == 2:
+        assert (2, 41, "begin") in times()  # it did run, and failed
+
+
 def test_a_seed_that_succeeded_is_refined_before_the_next_seed_starts(monkeypatch, tmp_path):
     # Every successful seed is refined next (none is held back), so a free worker refines
     # start 2 before seeding start 3 while start 1's slow seed still runs; same paths.
