@@ -481,8 +481,7 @@ class _Run:
             for key in keys:  # a stage run early and then not needed is dropped, errors too
                 if key in self.failed:
                     raise self.failed[key]
-            needed = [k for k in self._sure(keys) + keys
-                      if not any(k in d for d in (self.done, self.running, self.failed))]
+            needed = [k for k in self._sure(keys) + keys if not self._started(k)]
             while len(self.running) < self.workers:
                 key = needed.pop(0) if needed else self._ahead()
                 if key is None:
@@ -500,6 +499,10 @@ class _Run:
                 self.done[key] = value
         self._show(keys)
         return [self.done[key] for key in keys]
+
+    def _started(self, key) -> bool:
+        """Whether stage ``key`` is done, running or has failed."""
+        return key in self.done or key in self.running or key in self.failed
 
     def _sure(self, keys) -> list:
         """Stages certain to be needed after ``keys``, to run before the rest of ``keys``:
@@ -528,12 +531,11 @@ class _Run:
 
     def _ahead(self):
         """The stage to run early: the successor of the cheapest successful stage on the
-        finest grid reached (a complete path's successor: its polish) whose successor is
-        neither done nor running; None if none."""
+        finest grid reached (a complete path's successor: its polish) whose successor has not
+        been started; None if none."""
         last = len(self.schedule) - 1 + (self.polish is not None)
         ready = [(-level, report.cost, j) for (j, level), (report, _) in self._stages()
-                 if report.success and level < last
-                 and not any((j, level + 1) in d for d in (self.done, self.running, self.failed))]
+                 if report.success and level < last and not self._started((j, level + 1))]
         if not ready:
             return None
         level, _, j = min(ready)
