@@ -353,9 +353,10 @@ def stop_pool(pool) -> None:
     """Stop ``pool`` now, its running stages included (they are not needed any more).
 
     ``Pool.terminate`` sends SIGTERM to the workers and then waits for each. Seen once (3-link
-    default, a timing script; not reproduced in 18 runs since): a worker whose signal mask had
-    SIGTERM blocked, cause unknown, ran on, finished its stage, then waited for the task queue
-    that ``terminate`` holds, and both hung for good. So ``terminate`` runs in a helper
+    default, a timing script; not in about 60 plans since, whose workers' signal masks, logged
+    after every stage, were always empty): a worker whose mask had SIGTERM blocked, cause
+    unknown, ran on, finished its stage, then waited for the task queue that ``terminate``
+    holds, and both hung for good. So ``terminate`` runs in a helper
     thread, and whatever worker is still alive after ``POOL_STOP_GRACE_S`` gets SIGKILL, which
     cannot be blocked. Should ``terminate`` still not return, it is left behind (a daemon
     thread, which also keeps later plans of this process in one process:
