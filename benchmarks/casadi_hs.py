@@ -24,18 +24,20 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from drake_acrobot.equations import actuation_matrix
 
-def closed_form_dynamics(masses, lengths, gravity, actuated) -> ca.Function:
+
+def closed_form_dynamics(params) -> ca.Function:
     """xdot = f(x, u): ``M_theta thetaddot = -g l mu sin(theta) - c(theta, omega) + S^-T B u``
     in absolute angles ``theta = cumsum(q)``, then ``vdot = S^-1 thetaddot``."""
-    n = len(masses)
-    m, lengths = np.asarray(masses, float), np.asarray(lengths, float)
+    n, gravity = params.n_links, params.gravity
+    m, lengths = np.asarray(params.masses, float), np.asarray(params.lengths, float)
     q, v = ca.SX.sym("q", n), ca.SX.sym("v", n)
-    u = ca.SX.sym("u", len(actuated))
+    u = ca.SX.sym("u", params.n_inputs)
     outer = np.cumsum(m[::-1])[::-1]  # mass at and beyond each link
     L = np.outer(lengths, lengths) * outer[np.maximum.outer(np.arange(n), np.arange(n))]
     S = np.tril(np.ones((n, n)))
-    E = np.linalg.solve(S.T, _input_matrix(n, actuated))
+    E = np.linalg.solve(S.T, actuation_matrix(params))
     theta, omega = ca.cumsum(q), ca.cumsum(v)
     M = ca.SX(n, n)
     rhs = []
@@ -50,11 +52,11 @@ def closed_form_dynamics(masses, lengths, gravity, actuated) -> ca.Function:
     return ca.Function("f", [ca.vertcat(q, v), u], [ca.vertcat(v, vdot)])
 
 
-def lagrangian_dynamics(masses, lengths, gravity, actuated) -> ca.Function:
+def lagrangian_dynamics(params) -> ca.Function:
     """xdot = f(x, u) from the kinetic and potential energy by CasADi's differentiation."""
-    n = len(masses)
+    n, masses, lengths, gravity = params.n_links, params.masses, params.lengths, params.gravity
     q, v = ca.SX.sym("q", n), ca.SX.sym("v", n)
-    u = ca.SX.sym("u", len(actuated))
+    u = ca.SX.sym("u", params.n_inputs)
     theta = ca.cumsum(q)
     x_tip = ca.cumsum(ca.vertcat(*[lengths[i] * ca.sin(theta[i]) for i in range(n)]))
     z_tip = ca.cumsum(ca.vertcat(*[-lengths[i] * ca.cos(theta[i]) for i in range(n)]))
@@ -63,23 +65,15 @@ def lagrangian_dynamics(masses, lengths, gravity, actuated) -> ca.Function:
     U = sum(masses[i] * gravity * z_tip[i] for i in range(n))
     M = ca.hessian(T, v)[0]
     bias = ca.jtimes(ca.gradient(T, v), q, v) - ca.gradient(T, q)
-    B = _input_matrix(n, actuated)
+    B = actuation_matrix(params)
     vdot = ca.solve(M, -ca.gradient(U, q) + ca.mtimes(B, u) - bias)
     return ca.Function("f", [ca.vertcat(q, v), u], [ca.vertcat(v, vdot)])
-
-
-def _input_matrix(n, actuated) -> np.ndarray:
-    B = np.zeros((n, len(actuated)))
-    for k, j in enumerate(actuated):
-        B[j - 1, k] = 1.0
-    return B
 
 
 def check_dynamics(params, points: int = 20, seed: int = 0) -> float:
     """Worst difference between the closed form and the Lagrangian derivation at random
     states and inputs; raises if they disagree beyond rounding."""
-    args = (params.masses, params.lengths, params.gravity, params.actuated_joints)
-    f, g = closed_form_dynamics(*args), lagrangian_dynamics(*args)
+    f, g = closed_form_dynamics(params), lagrangian_dynamics(params)
     rng = np.random.default_rng(seed)
     worst = 0.0
     for _ in range(points):
@@ -110,8 +104,7 @@ def solve_swingup_casadi(params, *, knots=41, duration=4.0, torque_limit=10.0,
     """Min-effort swing-up, fixed duration, from the straight line (or the guess given)."""
     begin = time.perf_counter()
     n, nu, K = params.n_links, params.n_inputs, knots
-    f = closed_form_dynamics(params.masses, params.lengths, params.gravity,
-                             params.actuated_joints)
+    f = closed_form_dynamics(params)
     h = duration / (K - 1)
     X, U = ca.SX.sym("X", 2 * n, K), ca.SX.sym("U", nu, K)
     F = f.map(K)(X, U)  # every knot's dynamics, once
