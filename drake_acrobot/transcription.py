@@ -32,6 +32,7 @@ from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoD
 from pydrake.solvers import MathematicalProgram
 from pydrake.trajectories import PiecewisePolynomial
 
+from .equations import actuation_matrix
 from .errors import ProblemError
 from .params import AcrobotParams
 
@@ -59,9 +60,7 @@ class PointMassModel:
         self.L = np.outer(lengths, lengths) * outer[np.maximum.outer(np.arange(n), np.arange(n))]
         self.g = -params.gravity * lengths * outer
         S = np.tril(np.ones((n, n)))
-        B = np.zeros((n, self.nu))
-        B[np.asarray(params.actuated_joints) - 1, np.arange(self.nu)] = 1.0
-        self.E = np.linalg.solve(S.T, B)  # torques in absolute coordinates, (n, nu)
+        self.E = np.linalg.solve(S.T, actuation_matrix(params))  # torques in absolute coords
         self.S_inv = np.linalg.inv(S)
         # (theta, omega, u) -> (q, v, u) columns of the derivatives of thetaddot.
         self._to_x = np.zeros((2 * n + self.nu,) * 2)
