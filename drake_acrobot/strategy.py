@@ -356,11 +356,11 @@ def stop_pool(pool) -> None:
     default, a timing script; not in about 60 plans since, whose workers' signal masks, logged
     after every stage, were always empty): a worker whose mask had SIGTERM blocked, cause
     unknown, ran on, finished its stage, then waited for the task queue that ``terminate``
-    holds, and both hung for good. So ``terminate`` runs in a helper
-    thread, and whatever worker is still alive after ``POOL_STOP_GRACE_S`` gets SIGKILL, which
-    cannot be blocked. Should ``terminate`` still not return, it is left behind (a daemon
-    thread, which also keeps later plans of this process in one process:
-    :func:`usable_workers`) rather than hang the caller."""
+    holds, and both hung for good. So ``terminate`` runs in a helper thread, and whatever
+    worker is still alive after ``POOL_STOP_GRACE_S`` gets SIGKILL, which cannot be blocked.
+    Should ``terminate`` still not return, it is left behind (a daemon thread, which also keeps
+    later plans of this process in one process: :func:`usable_workers`) rather than hang the
+    caller."""
     workers = list(getattr(pool, "_pool", ()))  # its processes (no public accessor before 3.14)
     stopper = threading.Thread(target=pool.terminate, name="drake_acrobot pool stop",
                                daemon=True)
