@@ -22,7 +22,7 @@ from pydrake.systems.controllers import (
     LinearQuadraticRegulator,
 )
 from pydrake.systems.framework import BasicVector, LeafSystem
-from pydrake.systems.primitives import Linearize
+from pydrake.systems.primitives import ControllabilityMatrix, Linearize, LinearSystem
 
 from . import equations as eq
 from .errors import ProblemError
@@ -61,12 +61,10 @@ def linearize_equations(params: AcrobotParams, x_eq, h: float = 1e-6
 
 
 def controllability_matrix(A: np.ndarray, B: np.ndarray) -> np.ndarray:
-    """[B, AB, ..., A^(n-1) B]."""
-    blocks, block = [], B
-    for _ in range(A.shape[0]):
-        blocks.append(block)
-        block = A @ block
-    return np.hstack(blocks)
+    """[B, AB, ..., A^(n-1) B] (Drake's ``ControllabilityMatrix`` of the pair)."""
+    A, B = np.asarray(A, dtype=float), np.asarray(B, dtype=float)
+    n, m = B.shape
+    return ControllabilityMatrix(LinearSystem(A, B, np.zeros((0, n)), np.zeros((0, m))))
 
 
 @dataclass(frozen=True)

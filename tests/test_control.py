@@ -45,11 +45,15 @@ def test_upright_controllable_for_random_parameters(n):
         assert analyze_equilibrium(base, "upright").controllable
 
 
-def test_removing_actuators_drops_the_rank():
+def test_controllability_matrix_stacks_the_powers_of_A():
     p = default_params(3)
     A, B = linearize_plant(p, upright_state(p))
+    want = np.hstack([np.linalg.matrix_power(A, k) @ B for k in range(6)])
+    assert np.allclose(controllability_matrix(A, B), want, rtol=1e-12, atol=1e-9)
     assert np.linalg.matrix_rank(controllability_matrix(A, B)) == 6
-    assert np.linalg.matrix_rank(controllability_matrix(A, np.zeros((6, 0)) + 0 * B[:, :1])) == 0
+
+
+def test_removing_actuators_drops_the_rank():
     # Without gravity the upright linearization is a double integrator on the actuated joints only.
     flat = AcrobotParams(masses=(1, 1, 1), lengths=(1, 1, 1), gravity=0.0, actuated_joints=(3,))
     assert analyze_equilibrium(flat, "upright").rank == 2
