@@ -2,8 +2,8 @@
 
 Conventions: the state error is ``x - x_ref`` with angles wrapped: ``q1`` to
 within pi of the reference, later (relative) angles to (-pi, pi], so that
-``q1 = -pi`` is as upright as ``q1 = pi``. Torques saturate at
-``params.torque_limit`` (N*m) when it is set.
+``q1 = -pi`` is as upright as ``q1 = pi``. Each torque saturates at its joint's
+effort limit (``params.torque_limit``, N*m) where it has one.
 
 Defaults (documented, settable): LQR ``Q = diag(10, .., 10, 1, .., 1)`` on
 ``[q, v]`` and ``R = I``; TVLQR the same ``Q``, ``R`` and ``Qf`` equal to the
@@ -24,7 +24,7 @@ from pydrake.systems.controllers import (
 from pydrake.systems.framework import BasicVector, LeafSystem
 from pydrake.systems.primitives import ControllabilityMatrix, Linearize, LinearSystem
 
-from . import equations as eq
+from .dynamics import ChainDynamics
 from .errors import ProblemError
 from .params import AcrobotParams, hanging_state, upright_state
 from .plant import load_acrobot
@@ -48,16 +48,11 @@ def linearize_plant(params: AcrobotParams, x_eq) -> tuple[np.ndarray, np.ndarray
     return lin.A(), lin.B()
 
 
-def linearize_equations(params: AcrobotParams, x_eq, h: float = 1e-6
-                        ) -> tuple[np.ndarray, np.ndarray]:
-    """(A, B) of the hand-derived f at ``x_eq``, u = 0, by central differences."""
-    x_eq = np.asarray(x_eq, dtype=float)
-    u0 = np.zeros(params.n_inputs)
-    A = np.column_stack([(eq.dynamics(params, x_eq + h * e, u0) - eq.dynamics(params, x_eq - h * e,
-                          u0)) / (2 * h) for e in np.eye(params.n_states)])
-    B = np.column_stack([(eq.dynamics(params, x_eq, u0 + h * e) - eq.dynamics(params, x_eq,
-                          u0 - h * e)) / (2 * h) for e in np.eye(params.n_inputs)])
-    return A, B
+def linearize_equations(params: AcrobotParams, x_eq) -> tuple[np.ndarray, np.ndarray]:
+    """(A, B) of the chain's own model at ``x_eq``, u = 0 (its analytic derivatives)."""
+    x_eq = np.asarray(x_eq, dtype=float)[None, :]
+    _, A, B = ChainDynamics(params).dynamics_and_jacobians(x_eq, np.zeros((1, params.n_inputs)))
+    return A[0], B[0]
 
 
 def controllability_matrix(A: np.ndarray, B: np.ndarray) -> np.ndarray:
@@ -75,7 +70,8 @@ class EquilibriumAnalysis:
     ``rank`` of the controllability matrix (tolerance: numpy's default on its
     singular values); ``singular_values`` of it, largest first, and
     ``min_over_max`` the smallest over the largest; ``linearization_mismatch``
-    the max |A_plant - A_hand|, |B_plant - B_hand|.
+    the max |A_plant - A_model|, |B_plant - B_model| (the plant's ``Linearize`` against the
+    chain's own analytic derivatives).
     """
 
     name: str
@@ -95,6 +91,8 @@ class EquilibriumAnalysis:
 
     @property
     def min_over_max(self) -> float:
+        if not len(self.singular_values) or self.singular_values[0] == 0:
+            return 0.0
         return float(self.singular_values[-1] / self.singular_values[0])
 
     def to_dict(self) -> dict:
@@ -108,7 +106,7 @@ class EquilibriumAnalysis:
             "controllable": self.controllable,
             "singular_values": self.singular_values.tolist(),
             "singular_value_ratio_min_over_max": self.min_over_max,
-            "linearization_mismatch_plant_vs_hand": self.linearization_mismatch,
+            "linearization_mismatch_plant_vs_model": self.linearization_mismatch,
         }
 
 
@@ -154,11 +152,15 @@ class BalanceController:
 
     def __call__(self, x) -> np.ndarray:
         u = -self.K @ wrap_state_error(x, self.x_up, self.params.n_links)
-        return saturate(u, self.params.torque_limit)
+        return saturate(u, self.params.effort_limits)
 
 
-def saturate(u: np.ndarray, limit: float | None) -> np.ndarray:
-    return u if limit is None else np.clip(u, -limit, limit)
+def saturate(u: np.ndarray, limit) -> np.ndarray:
+    """``u`` clipped to +-``limit`` (N*m: one number, one per input, inf or None: none)."""
+    if limit is None:
+        return u
+    limit = np.asarray(limit, dtype=float)
+    return np.clip(u, -limit, limit)
 
 
 def design_balance(params: AcrobotParams, Q=None, R=None) -> BalanceController:
@@ -200,7 +202,7 @@ class TrackingController:
         r = self.result
         e = wrap_state_error(x, r.x0.value(t).ravel(), self.params.n_links)
         u = r.u0.value(t).ravel() - r.K.value(t) @ e - r.k0.value(t).ravel()
-        return saturate(u, self.params.torque_limit)
+        return saturate(u, self.params.effort_limits)
 
 
 def design_tracking(params: AcrobotParams, plan, balance: BalanceController | None = None,
@@ -266,8 +268,10 @@ class ClosedLoopReport:
         }
 
 
-def upright_report(sim, limit: float | None, tolerance: float = 1e-2) -> ClosedLoopReport:
-    """Score a simulation against the upright (either 2 pi copy of it)."""
+def upright_report(sim, limit=None, tolerance: float = 1e-2) -> ClosedLoopReport:
+    """Score a simulation against the upright (any 2 pi copy of it). ``limit``: the effort
+    limits (N*m: one number, one per input, or None; default the simulated chain's own)."""
+    limit = sim.params.effort_limits if limit is None else np.asarray(limit, dtype=float)
     n = sim.params.n_links
     x_up = upright_state(sim.params)
     err = np.array([np.max(np.abs(wrap_state_error(x, x_up, n))) for x in sim.x])
@@ -280,7 +284,7 @@ def upright_report(sim, limit: float | None, tolerance: float = 1e-2) -> ClosedL
         settle = float(sim.t[outside[-1] + 1])
     peak = float(np.max(np.abs(sim.u))) if sim.u.size else 0.0
     at_limit = np.zeros(len(sim.t), dtype=bool)
-    if limit is not None and sim.u.size:
+    if sim.u.size:
         at_limit = np.any(np.abs(sim.u) >= limit * (1 - 1e-9), axis=1)
     return ClosedLoopReport(float(err[-1]), settle, tolerance, peak, bool(at_limit.any()),
                             float(at_limit.mean()))

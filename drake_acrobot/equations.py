@@ -9,8 +9,8 @@ with ``v = qdot``. Derived by Lagrange from the note's T and U (point masses
 Shorthands as in the note: ``c2 = cos(q2)``, ``s23 = sin(q2 + q3)``, and so on.
 
 Units: q rad, v rad/s, M kg*m^2, C v and tau_g N*m, energies J, u N*m.
-(:mod:`drake_acrobot.transcription` has the same model in absolute angles, batched and
-with derivatives, for the planner; the tests keep the two equal.)
+(:mod:`drake_acrobot.dynamics` has the general chain's model, which the package plans with;
+the tests keep the two equal where the note's equations apply.)
 
 ``C`` is the note's factorization (the one its printed C follows), not the
 Christoffel one; only ``C v`` is unique, and that is what Drake's
@@ -22,8 +22,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from .dynamics import actuation_matrix
 from .errors import ParameterError
 from .params import AcrobotParams
+
+__all__ = ["actuation_matrix", "bias_term", "coriolis_matrix", "dynamics", "gravity_torque",
+           "kinetic_energy", "mass_matrix", "potential_energy", "total_energy"]
 
 
 def _as_array(values) -> np.ndarray:
@@ -32,6 +36,9 @@ def _as_array(values) -> np.ndarray:
 
 def _split(params: AcrobotParams, q, v=None):
     n = params.n_links
+    if n not in _TERMS or not params.point_masses:
+        raise ParameterError("the note's equations describe its point-mass acrobots of 2 and 3 "
+                             "links only; use drake_acrobot.dynamics.ChainDynamics for this chain")
     q = _as_array(q)
     if q.shape != (n,):
         raise ParameterError(f"q must have {n} entries for a {n}-link acrobot, got shape {q.shape}")
@@ -188,14 +195,6 @@ def bias_term(params: AcrobotParams, q, v) -> np.ndarray:
 def gravity_torque(params: AcrobotParams, q) -> np.ndarray:
     """tau_g(q) = -dU/dq, N*m (Drake's ``CalcGravityGeneralizedForces``)."""
     return _TERMS[params.n_links][2](params, _split(params, q))
-
-
-def actuation_matrix(params: AcrobotParams) -> np.ndarray:
-    """B, shape (n, n_u): column k is the unit vector of the k-th actuated joint."""
-    b = np.zeros((params.n_links, params.n_inputs))
-    for k, joint in enumerate(params.actuated_joints):
-        b[joint - 1, k] = 1.0
-    return b
 
 
 def kinetic_energy(params: AcrobotParams, q, v) -> float:

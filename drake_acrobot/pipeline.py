@@ -67,7 +67,7 @@ def run_swingup(
         closed = simulate_closed_loop(params, tracker, x0=plan.x[0],
                                       duration=plan.duration_s + extra_time)
         replays["closed loop"] = closed
-        report = upright_report(closed, params.torque_limit, tolerance=upright_tolerance)
+        report = upright_report(closed, tolerance=upright_tolerance)
         reports["closed loop"] = report
         say(f"closed loop: final error {report.final_error:.2e}, upright from "
             f"{report.settle_time_s} s, peak torque {report.peak_torque:.2f} N*m")

@@ -1,9 +1,10 @@
 """Plots, frame strips, animations and Meshcat recordings, all off-screen.
 
 Matplotlib runs on its non-interactive Agg backend, so nothing here needs a
-display. Drawing convention: the motion plane is x (right) by z (up); with
-``theta_k = q_1 + ... + q_k`` the tip of link k is at
-``x = sum l_i sin(theta_i)``, ``z = -sum l_i cos(theta_i)``.
+display. Drawing convention: the motion plane is x (right) by z (up); with every axis
+-y and ``theta_k = q_1 + ... + q_k`` the end of link k is at
+``x = sum l_i sin(theta_i)``, ``z = -sum l_i cos(theta_i)``
+(:func:`~drake_acrobot.dynamics.joint_positions`).
 """
 
 from __future__ import annotations
@@ -17,14 +18,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from .dynamics import ChainDynamics, joint_positions  # noqa: E402
 from .params import AcrobotParams  # noqa: E402
-
-
-def joint_positions(params: AcrobotParams, q) -> np.ndarray:
-    """(n+1, 2) array of [x, z] (m): the shoulder, then each link's tip."""
-    theta = np.cumsum(np.asarray(q, dtype=float))
-    steps = np.column_stack([np.sin(theta), -np.cos(theta)]) * np.asarray(params.lengths)[:, None]
-    return np.vstack([[0.0, 0.0], np.cumsum(steps, axis=0)])
 
 
 def _draw_pose(ax, params: AcrobotParams, q, alpha: float = 1.0) -> None:
@@ -36,7 +31,7 @@ def _draw_pose(ax, params: AcrobotParams, q, alpha: float = 1.0) -> None:
 
 
 def _setup_axes(ax, params: AcrobotParams) -> None:
-    reach = 1.1 * sum(params.lengths)
+    reach = 1.1 * chain_reach(params)
     ax.set_xlim(-reach, reach)
     ax.set_ylim(-reach, reach)
     ax.set_aspect("equal")
@@ -94,10 +89,9 @@ def save_swingup_plots(plan, replays: dict, folder: str | Path) -> list[Path]:
 
     ``replays`` maps a label ("open loop", "closed loop") to a SimulationResult.
     """
-    from .equations import total_energy
-
     folder = Path(folder)
     p = plan.problem.params
+    model = ChainDynamics(p)
     n = p.n_links
     t = _time_grid(plan.duration_s, 0.01)
     xp = sample_trajectory(plan.x_trajectory, t)
@@ -109,7 +103,8 @@ def save_swingup_plots(plan, replays: dict, folder: str | Path) -> list[Path]:
                    "speed (rad/s)", lambda r: [r.x[:, n + i] for i in range(n)]),
         "torques": ([up[:, k] for k in range(p.n_inputs)], [f"u{j}" for j in p.actuated_joints],
                     "torque (N*m)", lambda r: [r.u[:, k] for k in range(p.n_inputs)]),
-        "energy": ([np.array([total_energy(p, x) for x in xp])], ["E"], "total energy (J)",
+        "energy": ([np.array([model.total_energy(x) for x in xp])], ["E"],
+                   "total energy (J)",
                    lambda r: [r.energy]),
     }
     paths = []
@@ -121,9 +116,10 @@ def save_swingup_plots(plan, replays: dict, folder: str | Path) -> list[Path]:
             for rname, result in replays.items():
                 ax.plot(result.t, replay_series(result)[k], styles.get(rname, "-."),
                         color=f"C{k}", lw=1.2, label=f"{label} {rname}")
-        if name == "torques" and p.torque_limit is not None:
-            for sign in (-1, 1):
-                ax.axhline(sign * p.torque_limit, color="0.5", lw=0.8, ls=":")
+        if name == "torques":
+            for k, limit in enumerate(p.torque_limit):
+                for sign in (() if limit is None else (-1, 1)):
+                    ax.axhline(sign * limit, color=f"C{k}", lw=0.8, ls=":")
         if name == "angles":
             ax.axhline(np.pi, color="0.7", lw=0.8, ls=":")
         ax.axvline(plan.duration_s, color="0.8", lw=0.8)
@@ -180,15 +176,27 @@ def ffmpeg_available() -> bool:
 
 def save_meshcat_html(params: AcrobotParams, t: np.ndarray, x: np.ndarray, path: str | Path
                       ) -> Path:
-    """A self-contained Meshcat recording of the motion (``Meshcat.StaticHtml``)."""
+    """A self-contained Meshcat recording of the motion (``Meshcat.StaticHtml``), framed on the
+    chain: the camera looks along +y at the shoulder from far enough to see the whole reach
+    (hanging and upright), with Meshcat's ground grid moved to just below the lowest point
+    the chain can reach, so that nothing swings through it."""
+    import logging
+
     from pydrake.geometry import Meshcat, MeshcatVisualizer
+    from pydrake.math import RigidTransform
     from pydrake.systems.framework import DiagramBuilder
 
     from .plant import load_acrobot
 
     builder = DiagramBuilder()
     model = load_acrobot(params=params, builder=builder)
-    meshcat = Meshcat()
+    drake_log = logging.getLogger("drake")
+    level = drake_log.level
+    drake_log.setLevel(logging.WARNING)  # not "Meshcat listening for connections at ..."
+    try:
+        meshcat = Meshcat()
+    finally:
+        drake_log.setLevel(level)
     visualizer = MeshcatVisualizer.AddToBuilder(builder, model.scene_graph, meshcat)
     diagram = builder.Build()
     context = diagram.CreateDefaultContext()
@@ -200,5 +208,26 @@ def save_meshcat_html(params: AcrobotParams, t: np.ndarray, x: np.ndarray, path:
         diagram.ForcedPublish(context)
     visualizer.StopRecording()
     visualizer.PublishRecording()
+    reach = chain_reach(params)
+    meshcat.SetCameraPose(np.array([0.0, -CAMERA_DISTANCE * reach, 0.0]), np.zeros(3))
+    meshcat.SetTransform("/Grid", RigidTransform([0.0, 0.0, -1.05 * reach]))
+    meshcat.SetProperty("/Axes", "visible", False)
     Path(path).write_text(meshcat.StaticHtml())
     return Path(path)
+
+
+CAMERA_DISTANCE = 1.6
+"""Meshcat's camera distance from the shoulder, in reaches of the chain: its default
+perspective camera sees 75 degrees vertically, so the half-height in view is 0.77 times the
+distance, 1.23 reaches here: the whole chain, hanging or upright, with a margin."""
+
+
+def chain_reach(params: AcrobotParams) -> float:
+    """The farthest the chain reaches from its shoulder, m (the links' lengths, and any centre
+    of mass beyond them, in a straight line), plus the mass spheres' radius."""
+    reach = 0.0
+    for length, com in zip(params.lengths, params.com, strict=True):
+        reach += max(length, abs(com))
+    from .urdf import mass_radius
+
+    return reach + mass_radius(params)

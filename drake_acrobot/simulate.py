@@ -17,11 +17,11 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.systems.analysis import GetIntegrationSchemes, ResetIntegratorFromFlags, Simulator
-from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import LogVectorOutput, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
-from . import equations as eq
+from .dynamics import ChainDynamics
 from .errors import ProblemError
 from .params import AcrobotParams
 from .plant import load_acrobot
@@ -38,7 +38,9 @@ class SimulationResult:
         t: sample times, s, shape (N,).
         x: states ``[q, v]`` (rad, rad/s) at ``t``, shape (N, 2n).
         u: torques at the actuated joints (N*m) at ``t``, shape (N, n_u).
-        energy: total energy T + U (J) at ``t``, from the hand-derived equations.
+        energy: total energy T + U (J) at ``t``, from the chain's model.
+        dissipated: energy the joints' damping has taken out since ``t[0]`` (J), integrated by
+            the simulator with the state (zeros for an undamped chain).
         integrator: integration scheme's name; accuracy: its target accuracy.
         wall_time_s: wall-clock time of the simulation.
     """
@@ -48,14 +50,37 @@ class SimulationResult:
     x: np.ndarray
     u: np.ndarray
     energy: np.ndarray
+    dissipated: np.ndarray
     integrator: str
     accuracy: float
     wall_time_s: float
 
     @property
     def energy_drift(self) -> float:
-        """max_t |E(t) - E(0)| / energy_scale, where energy_scale = g sum m_k (l_1..l_k)."""
-        return float(np.max(np.abs(self.energy - self.energy[0])) / self.params.energy_scale)
+        """max_t |E(t) + W(t) - E(0)| / energy_scale (``params.energy_scale``, the depth of the
+        potential well), with W the energy dissipated by damping: for a passive run, how well
+        the simulation keeps the energy balance."""
+        balance = self.energy + self.dissipated - self.energy[0]
+        return float(np.max(np.abs(balance)) / self.params.energy_scale)
+
+
+class DissipatedEnergy(LeafSystem):
+    """Integrates the power the joints' damping dissipates, sum b_i v_i^2 (W), as a continuous
+    state, so that the simulator's error control covers it too. Input: the plant's state."""
+
+    def __init__(self, params: AcrobotParams):
+        super().__init__()
+        self._n, self._b = params.n_links, np.asarray(params.damping, dtype=float)
+        self._state = self.DeclareVectorInputPort("x", params.n_states)
+        self.DeclareContinuousState(1)
+        self.DeclareVectorOutputPort("W", 1, self._output)
+
+    def DoCalcTimeDerivatives(self, context, derivatives) -> None:
+        v = self._state.Eval(context)[self._n:]
+        derivatives.get_mutable_vector().SetAtIndex(0, float(self._b @ (v * v)))
+
+    def _output(self, context, output: BasicVector) -> None:
+        output.SetFromVector(context.get_continuous_state_vector().CopyToVector())
 
 
 def check_state(params: AcrobotParams, x0, name: str = "x0") -> np.ndarray:
@@ -103,12 +128,17 @@ def run_simulation(
     check_integration(duration, accuracy, integrator, sample_dt)
     x_log = LogVectorOutput(plant.get_state_output_port(), builder, sample_dt)
     u_log = LogVectorOutput(u_port, builder, sample_dt) if u_port is not None else None
+    w_log = None
+    if any(params.damping):
+        meter = builder.AddSystem(DissipatedEnergy(params))
+        builder.Connect(plant.get_state_output_port(), meter.get_input_port(0))
+        w_log = LogVectorOutput(meter.get_output_port(0), builder, sample_dt)
     diagram = builder.Build()
     simulator = Simulator(diagram)
     context = simulator.get_mutable_context()
     plant_context = plant.GetMyMutableContextFromRoot(context)
     plant.SetPositionsAndVelocities(plant_context, x0)
-    if u_port is None:
+    if u_port is None and params.n_inputs:
         plant.get_actuation_input_port().FixValue(plant_context, np.zeros(params.n_inputs))
     ResetIntegratorFromFlags(simulator, integrator, max_step_size=0.1)
     simulator.get_mutable_integrator().set_target_accuracy(accuracy)
@@ -122,8 +152,10 @@ def run_simulation(
         u = np.zeros((len(t), params.n_inputs))
     else:
         u = u_log.FindLog(context).data().T
-    energy = np.array([eq.total_energy(params, xi) for xi in x])
-    return SimulationResult(params, t, x, u, energy, integrator, accuracy, wall)
+    model = ChainDynamics(params)
+    energy = np.array([model.total_energy(xi) for xi in x])
+    dissipated = np.zeros(len(t)) if w_log is None else w_log.FindLog(context).data()[0]
+    return SimulationResult(params, t, x, u, energy, dissipated, integrator, accuracy, wall)
 
 
 def simulate_passive(

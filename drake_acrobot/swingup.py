@@ -24,7 +24,7 @@ import numpy as np
 from pydrake.planning import DirectCollocation
 from pydrake.trajectories import PiecewisePolynomial
 
-from . import equations as eq
+from .dynamics import ChainDynamics
 from .errors import ProblemError
 from .params import AcrobotParams, hanging_state, upright_state
 from .plant import load_acrobot
@@ -40,19 +40,31 @@ from .strategy import (
     run_paths,
     seed_guesses,
 )
-from .transcription import HermiteSimpson, PointMassModel, hermite_trajectories
+from .transcription import HermiteSimpson, hermite_trajectories
 
 __all__ = [
     "DEFAULT_STRATEGY", "PLAIN", "StageReport", "Strategy", "SwingUpProblem", "SwingUpResult",
-    "dynamics_residuals", "knot_integration_errors", "plan_swingup", "seed_guesses",
+    "default_duration", "default_knots", "dynamics_residuals", "knot_integration_errors",
+    "plan_swingup", "seed_guesses",
 ]
 
-DEFAULT_DURATION = 4.0  # s
-DEFAULT_KNOTS = {2: 41, 3: 81}
-"""Knots by link count. Measured on the default acrobots and five random ones (masses 0.5-1 kg,
-lengths 0.5-1 m), with the default mesh tolerance: on 41 knots every segment comes within 0.01
-for 4 of 6 2-link plans but none of the 6 3-link plans (the 3-link flips two elbows fast; worst
-0.017-1); on 81 knots for 6 of 6 3-link plans, the default one in about 3 s."""
+DEFAULT_DURATION = 4.0  # s, for the note's chains (1 m links)
+
+
+def default_knots(params: AcrobotParams) -> int:
+    """41 knots for 2 links, 81 for more. Measured on the default acrobots and five random
+    ones (masses 0.5-1 kg, lengths 0.5-1 m), with the default mesh tolerance: on 41 knots every
+    segment comes within 0.01 for 4 of 6 2-link plans but none of the 6 3-link plans (the
+    3-link flips two elbows fast; worst 0.017-1); on 81 knots for 6 of 6 3-link plans."""
+    return 41 if params.n_links <= 2 else 81
+
+
+def default_duration(params: AcrobotParams) -> float:
+    """The fixed duration a swing-up gets by default, s: 4 s for the note's chains of 1 m
+    links, scaled with the pendulum time sqrt(l/g) of the chain's mean link length
+    (4 s * sqrt(mean length / 1 m)): 2 s for links of 0.25 m."""
+    mean = sum(params.lengths) / params.n_links
+    return round(DEFAULT_DURATION * math.sqrt(mean / 1.0), 2)
 
 
 @dataclass(frozen=True)
@@ -60,10 +72,11 @@ class SwingUpProblem:
     """What to plan. Times in s, angles in rad, speeds in rad/s, torques in N*m.
 
     Attributes:
-        params: the acrobot; ``params.torque_limit`` bounds every input (None: no bound).
-        knots: collocation knots (>= 3); None: ``DEFAULT_KNOTS`` for the link count (41 for
-            2 links, 81 for 3).
-        duration: fixed duration T, or ``None`` for free T in [min_duration, max_duration].
+        params: the chain; ``params.torque_limit`` bounds each input (None: no bound).
+        knots: collocation knots (>= 3); None: :func:`default_knots` (41 for 2 links, 81 for
+            more).
+        duration: fixed duration T; None: free T in [min_duration, max_duration] if both are
+            given, else :func:`default_duration` (4 s for the note's chains).
         min_duration, max_duration: bounds on a free T.
         duration_weight: cost per second of T (only meaningful for a free T).
         angle_bound: |q_i| <= angle_bound for i >= 2 (elbows), or None.
@@ -72,7 +85,7 @@ class SwingUpProblem:
 
     params: AcrobotParams
     knots: int | None = None
-    duration: float | None = DEFAULT_DURATION
+    duration: float | None = None
     min_duration: float | None = None
     max_duration: float | None = None
     duration_weight: float = 0.0
@@ -80,10 +93,15 @@ class SwingUpProblem:
     speed_bound: float | None = None
 
     def __post_init__(self) -> None:
+        if self.params.n_inputs == 0:
+            raise ProblemError("the chain has no actuated joint, so nothing can swing it up; "
+                               "give it one (actuated_joints, or --actuated)")
         if self.knots is None:
-            object.__setattr__(self, "knots", DEFAULT_KNOTS[self.params.n_links])
+            object.__setattr__(self, "knots", default_knots(self.params))
         if not isinstance(self.knots, int) or self.knots < 3:
             raise ProblemError(f"knots must be an integer >= 3, got {self.knots!r}")
+        if self.duration is None and self.min_duration is None and self.max_duration is None:
+            object.__setattr__(self, "duration", default_duration(self.params))
         if self.duration is not None:
             if self.min_duration is not None or self.max_duration is not None:
                 raise ProblemError("give either a fixed duration or min/max duration, not both")
@@ -227,9 +245,8 @@ def _build(problem: SwingUpProblem, knots: int, system, context, input_port_inde
     prog.AddBoundingBoxConstraint(problem.x_goal, problem.x_goal, dircol.final_state())
     n = p.n_links
     for k in range(knots):
-        if p.torque_limit is not None:
-            lim = np.full(p.n_inputs, p.torque_limit)
-            prog.AddBoundingBoxConstraint(-lim, lim, dircol.input(k))
+        if p.limited:
+            prog.AddBoundingBoxConstraint(-p.effort_limits, p.effort_limits, dircol.input(k))
         x = dircol.state(k)
         if problem.angle_bound is not None and n > 1:
             b = np.full(n - 1, problem.angle_bound)
@@ -494,13 +511,14 @@ def _mesh_solve(problem, strategy, solver, samples, times, progress):
 
 def dynamics_residuals(params: AcrobotParams, x_traj, u_traj, t_knots, fractions) -> np.ndarray:
     """max_i |xdot_interp - f(x_interp, u)| at ``t_k + fraction * h_k`` for each segment."""
+    f = ChainDynamics(params).dynamics
     worst = []
     for t0, t1 in zip(t_knots[:-1], t_knots[1:], strict=True):
-        for f in fractions:
-            t = t0 + f * (t1 - t0)
+        for fraction in fractions:
+            t = t0 + fraction * (t1 - t0)
             x = x_traj.value(t).ravel()
             xdot = x_traj.EvalDerivative(t, 1).ravel()
-            worst.append(np.max(np.abs(xdot - eq.dynamics(params, x, u_traj.value(t).ravel()))))
+            worst.append(np.max(np.abs(xdot - f(x, u_traj.value(t).ravel()))))
     return np.array(worst)
 
 
@@ -509,10 +527,10 @@ def knot_integration_errors(params: AcrobotParams, t, x, u, substeps: int = 20) 
 
     Integrates f from each knot to the next with ``substeps`` classical RK4 steps, every
     segment on its own and all at once, independent of Drake and of the solvers: how well
-    the saved knots obey the dynamics. f is :class:`~drake_acrobot.transcription.PointMassModel`
-    (the tests hold it to the hand-derived equations and the plant to 1e-10).
+    the saved knots obey the dynamics. f is :class:`~drake_acrobot.dynamics.ChainDynamics`
+    (the tests hold it to the plant to 1e-10).
     """
-    f = PointMassModel(params).dynamics
+    f = ChainDynamics(params).dynamics
     t, x, u = np.asarray(t, dtype=float), np.asarray(x, dtype=float), np.asarray(u, dtype=float)
     h = np.diff(t)[:, None]  # (K-1, 1), s
     u0, du = u[:-1], u[1:] - u[:-1]
@@ -527,9 +545,7 @@ def _result(problem, name, seed_solver, answer: _Answer, wall, stages,
     p = problem.params
     t, x, u = answer.t, answer.x, answer.u
     boundary = max(np.max(np.abs(x[0] - problem.x_start)), np.max(np.abs(x[-1] - problem.x_goal)))
-    violation = 0.0
-    if p.torque_limit is not None:
-        violation = float(max(0.0, np.max(np.abs(u)) - p.torque_limit))
+    violation = float(max(0.0, np.max(np.abs(u) - p.effort_limits))) if p.limited else 0.0
     if answer.trajectories is not None:
         x_traj, u_traj = answer.trajectories
         mid = dynamics_residuals(p, x_traj, u_traj, t, (0.5,))

@@ -17,10 +17,10 @@ analytic derivatives:
 * the effort cost ``integral u^T u dt`` by the trapezoid rule, as ``AddRunningCost`` does.
 
 A free duration uses one time step ``h`` for every segment (Drake's
-``AddEqualTimeIntervalsConstraints``). The dynamics are the point-mass model written in
-absolute link angles (:class:`PointMassModel`); the tests check them against the
-hand-derived equations and the plant to rounding error. The strategy's final solve is
-always Drake's ``DirectCollocation`` on the plant.
+``AddEqualTimeIntervalsConstraints``). The dynamics are the chain's own model
+(:class:`~drake_acrobot.dynamics.ChainDynamics`, with analytic derivatives); the tests check
+it against the plant to rounding error. The strategy's final solve is always Drake's
+``DirectCollocation`` on the plant.
 """
 
 from __future__ import annotations
@@ -32,77 +32,9 @@ from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoD
 from pydrake.solvers import MathematicalProgram
 from pydrake.trajectories import PiecewisePolynomial
 
-from .equations import actuation_matrix
+from .dynamics import ChainDynamics
 from .errors import ProblemError
 from .params import AcrobotParams
-
-
-class PointMassModel:
-    """The point-mass acrobot's ``f(x, u)`` and its derivatives for batches of points.
-
-    Written in absolute link angles ``theta = S q`` (``S`` lower-triangular ones, so
-    ``theta_i = q_1 + ... + q_i``), rad: with ``mu_ab`` the mass at and beyond links a and
-    b and ``L_ab = l_a l_b mu_ab``, ``M_theta = L * cos(theta_a - theta_b)``, velocity
-    terms ``c_a = sum_b L_ab sin(theta_a - theta_b) omega_b^2`` and gravity
-    ``g_a = -g l_a mu_aa sin(theta_a)``. The relative-angle equations
-    ``S^T M_theta S vdot = S^T (g - c) + B u`` are, ``S`` being invertible,
-    ``M_theta thetaddot = g - c + S^-T B u`` with ``vdot = S^-1 thetaddot``: one small
-    inverse per point serves ``f`` and all its derivatives. Derivatives are analytic (the
-    tests check them against complex-step ones, and ``f`` against the hand-derived
-    equations and the plant).
-    """
-
-    def __init__(self, params: AcrobotParams):
-        n = self.n = params.n_links
-        self.nu = params.n_inputs
-        m, lengths = np.asarray(params.masses), np.asarray(params.lengths)
-        outer = np.cumsum(m[::-1])[::-1]
-        self.L = np.outer(lengths, lengths) * outer[np.maximum.outer(np.arange(n), np.arange(n))]
-        self.g = -params.gravity * lengths * outer
-        S = np.tril(np.ones((n, n)))
-        self.E = np.linalg.solve(S.T, actuation_matrix(params))  # torques in absolute coords
-        self.S_inv = np.linalg.inv(S)
-        # (theta, omega, u) -> (q, v, u) columns of the derivatives of thetaddot.
-        self._to_x = np.zeros((2 * n + self.nu,) * 2)
-        self._to_x[:n, :n] = self._to_x[n:2 * n, n:2 * n] = S
-        self._to_x[2 * n:, 2 * n:] = np.eye(self.nu)
-
-    def _terms(self, x, u):
-        n = self.n
-        theta, omega = np.cumsum(x[:, :n], axis=1), np.cumsum(x[:, n:], axis=1)
-        diff = theta[:, :, None] - theta[:, None, :]
-        Lc, Ls = self.L * np.cos(diff), self.L * np.sin(diff)
-        rhs = self.g * np.sin(theta) - (Ls @ (omega**2)[..., None])[..., 0] + u @ self.E.T
-        return theta, omega, Lc, Ls, rhs
-
-    def dynamics(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
-        """xdot (B, 2n) at x (B, 2n), u (B, n_u)."""
-        _, _, Lc, _, rhs = self._terms(x, u)
-        accel = np.linalg.solve(Lc, rhs[..., None])[..., 0]
-        return np.concatenate([x[:, self.n:], accel @ self.S_inv.T], 1)
-
-    def dynamics_and_jacobians(self, x: np.ndarray, u: np.ndarray):
-        """(f (B, nx), df/dx (B, nx, nx), df/du (B, nx, nu))."""
-        n, nb = self.n, len(x)
-        theta, omega, Lc, Ls, rhs = self._terms(x, u)
-        M_inv = np.linalg.inv(Lc)
-        accel = (M_inv @ rhs[..., None])[..., 0]
-        w2 = omega**2
-        # d(rhs - M_theta accel)/d(theta, omega) and d rhs/du, stacked: (B, n, 2n + nu).
-        D = np.empty((nb, n, 2 * n + self.nu))
-        D[:, :, :n] = Lc * w2[:, None, :] - Ls * accel[:, None, :]
-        D.reshape(nb, -1)[:, : n * (2 * n + self.nu): 2 * n + self.nu + 1] += (
-            self.g * np.cos(theta) - (Lc @ w2[..., None])[..., 0] + (Ls @ accel[..., None])[..., 0])
-        D[:, :, n:2 * n] = -2 * Ls * omega[:, None, :]
-        D[:, :, 2 * n:] = self.E
-        dvdot = self.S_inv @ (M_inv @ D) @ self._to_x  # d vdot / d(q, v, u)
-        A = np.zeros((nb, 2 * n, 2 * n))
-        A[:, :n, n:] = np.eye(n)
-        A[:, n:] = dvdot[:, :, : 2 * n]
-        Bu = np.zeros((nb, 2 * n, self.nu))
-        Bu[:, n:] = dvdot[:, :, 2 * n:]
-        return np.concatenate([x[:, n:], accel @ self.S_inv.T], 1), A, Bu
-
 
 SEGMENTS_PER_CONSTRAINT = 20
 """Segments per collocation constraint. Drake's solvers hand a Python constraint its variables
@@ -158,7 +90,7 @@ class HermiteSimpson:
     def __init__(self, problem, knots: int, times: np.ndarray | None = None):
         p = problem.params
         self.params, self.knots = p, knots
-        self.model = PointMassModel(p)
+        self.model = ChainDynamics(p)
         self.nx, self.nu = p.n_states, p.n_inputs
         self.prog = prog = MathematicalProgram()
         self.X = prog.NewContinuousVariables(knots, self.nx, "x")
@@ -190,8 +122,9 @@ class HermiteSimpson:
         prog, p, n = self.prog, self.params, self.params.n_links
         prog.AddBoundingBoxConstraint(problem.x_start, problem.x_start, self.X[0])
         prog.AddBoundingBoxConstraint(problem.x_goal, problem.x_goal, self.X[-1])
-        if p.torque_limit is not None:
-            prog.AddBoundingBoxConstraint(-p.torque_limit, p.torque_limit, self.U.ravel())
+        if p.limited:
+            limits = np.tile(p.effort_limits, self.knots)
+            prog.AddBoundingBoxConstraint(-limits, limits, self.U.ravel())
         if problem.angle_bound is not None and n > 1:
             prog.AddBoundingBoxConstraint(-problem.angle_bound, problem.angle_bound,
                                           self.X[:, 1:n].ravel())
@@ -325,6 +258,6 @@ class HermiteSimpson:
 def hermite_trajectories(params: AcrobotParams, t: np.ndarray, x: np.ndarray, u: np.ndarray):
     """Knots -> (cubic Hermite x(t) with slopes f(x_k, u_k), first-order-hold u(t)),
     the reconstruction ``DirectCollocation`` uses. ``t`` (K,), ``x`` (K, nx), ``u`` (K, nu)."""
-    xdot = PointMassModel(params).dynamics(x, u)
+    xdot = ChainDynamics(params).dynamics(x, u)
     return (PiecewisePolynomial.CubicHermite(t, x.T, xdot.T),
             PiecewisePolynomial.FirstOrderHold(t, u.T))

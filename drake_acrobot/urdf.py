@@ -1,17 +1,19 @@
-"""Point-mass acrobot URDF.
+"""URDF of a planar chain (:class:`~drake_acrobot.params.AcrobotParams`).
 
-Each link ``i`` is a body whose whole mass ``m_i`` sits at its tip, ``l_i`` below
-its joint, with zero rotational inertia: the massless-link, point-mass model of
-the note. The motion is in the world x-z plane (z up); every joint is a
-``continuous`` revolute joint about the world -y axis, so that with
-``theta_k = q_1 + ... + q_k`` the tip of link ``k`` is at
-``x = sum l_i sin(theta_i)``, ``z = -sum l_i cos(theta_i)`` and ``q = 0`` hangs
-straight down. The base is welded to the world at the origin. Only the
-actuated joints get a ``SimpleTransmission`` (and so a Drake actuator); the
-torque limit, if any, becomes the joint's ``effort`` limit.
+Link ``i`` is a body with its mass ``m_i`` at ``com_i`` below its joint and rotational
+inertia ``I_i`` about its centre of mass (the same about every axis, so that the inertia is
+physically valid; only the one about y enters the planar motion); joint ``i+1`` sits
+``l_i`` below joint ``i``. The motion is in the world x-z plane (z up); every joint is a
+``continuous`` revolute joint about the world -y axis (or +y: ``axes``), with its viscous
+``damping``, so that with every axis -y and ``theta_k = q_1 + ... + q_k`` the end of link
+``k`` is at ``x = sum l_i sin(theta_i)``, ``z = -sum l_i cos(theta_i)``, and ``q = 0`` hangs
+straight down. The base is welded to the world at the origin. Only the actuated joints get a
+``SimpleTransmission`` (and so a Drake actuator); each one's torque limit, if any, becomes
+its joint's ``effort`` limit. The note's point-mass acrobots are the special case
+``com = lengths``, no inertia, no damping.
 
-Visual geometry (thin cylinders for the links, spheres for the masses) is
-there to draw the model; it has no inertia.
+Visual geometry (thin cylinders for the links, spheres at the centres of mass) is there to
+draw the model; it has no inertia.
 """
 
 from __future__ import annotations
@@ -20,37 +22,38 @@ from pathlib import Path
 
 from .params import AcrobotParams
 
-LINK_RADIUS = 0.02  # m, visual only
-JOINT_AXIS = "0 -1 0"
+LINK_RADIUS_FRACTION = 0.02  # of the chain's reach, visual only
 
 
 def _num(x: float) -> str:
     return repr(float(x))
 
 
-def _mass_radius(params: AcrobotParams) -> float:
+def mass_radius(params: AcrobotParams) -> float:
+    """Radius of the spheres drawn at the centres of mass, m (visual only)."""
     return 0.08 * min(params.lengths)
 
 
-def link_xml(i: int, mass: float, length: float, sphere_radius: float) -> str:
-    """One link body: its point mass at the tip and its visual geometry."""
-    half = _num(-length / 2)
-    tip = _num(-length)
+def link_xml(i: int, mass: float, length: float, com: float, inertia: float,
+             sphere_radius: float, link_radius: float) -> str:
+    """One link body: its mass at ``com`` (m) below its joint and its visual geometry."""
+    half, at = _num(-length / 2), _num(-com)
+    moment = _num(inertia)
     return f"""  <link name="link{i}">
     <inertial>
-      <origin xyz="0 0 {tip}" rpy="0 0 0"/>
+      <origin xyz="0 0 {at}" rpy="0 0 0"/>
       <mass value="{_num(mass)}"/>
-      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+      <inertia ixx="{moment}" ixy="0" ixz="0" iyy="{moment}" iyz="0" izz="{moment}"/>
     </inertial>
     <visual>
       <origin xyz="0 0 {half}" rpy="0 0 0"/>
       <geometry>
-        <cylinder length="{_num(length)}" radius="{_num(LINK_RADIUS)}"/>
+        <cylinder length="{_num(length)}" radius="{_num(link_radius)}"/>
       </geometry>
       <material name="link_blue"><color rgba="0.2 0.35 0.8 1"/></material>
     </visual>
     <visual>
-      <origin xyz="0 0 {tip}" rpy="0 0 0"/>
+      <origin xyz="0 0 {at}" rpy="0 0 0"/>
       <geometry>
         <sphere radius="{_num(sphere_radius)}"/>
       </geometry>
@@ -60,14 +63,17 @@ def link_xml(i: int, mass: float, length: float, sphere_radius: float) -> str:
 """
 
 
-def joint_xml(i: int, parent: str, offset: float, torque_limit: float | None) -> str:
-    """Revolute joint ``i`` at ``offset`` (m) below the origin of ``parent``."""
+def joint_xml(i: int, parent: str, offset: float, torque_limit: float | None, axis: int = -1,
+              damping: float = 0.0) -> str:
+    """Revolute joint ``i`` at ``offset`` (m) below the origin of ``parent``, about ``axis``
+    (-1: -y, +1: +y), with viscous ``damping`` (N*m*s/rad) and an effort limit (N*m)."""
     limit = "" if torque_limit is None else f'\n    <limit effort="{_num(torque_limit)}"/>'
+    dynamics = "" if not damping else f'\n    <dynamics damping="{_num(damping)}"/>'
     return f"""  <joint name="joint{i}" type="continuous">
     <parent link="{parent}"/>
     <child link="link{i}"/>
     <origin xyz="0 0 {_num(-offset) if offset else '0'}" rpy="0 0 0"/>
-    <axis xyz="{JOINT_AXIS}"/>{limit}
+    <axis xyz="0 {axis} 0"/>{limit}{dynamics}
   </joint>
 """
 
@@ -83,12 +89,14 @@ def transmission_xml(i: int) -> str:
 
 
 def acrobot_urdf(params: AcrobotParams) -> str:
-    """URDF text of the point-mass acrobot described by ``params``."""
+    """URDF text of the chain described by ``params``."""
     n = params.n_links
-    radius = _mass_radius(params)
+    radius = mass_radius(params)
+    link_radius = LINK_RADIUS_FRACTION * sum(params.lengths) / 2
+    kind = "point-mass acrobot" if params.point_masses else "chain"
     parts = [
         '<?xml version="1.0"?>\n',
-        f"<!-- Generated by drake_acrobot.urdf.acrobot_urdf: {n}-link point-mass acrobot. -->\n",
+        f"<!-- Generated by drake_acrobot.urdf.acrobot_urdf: {n}-link {kind}. -->\n",
         f'<robot name="acrobot_{n}link">\n',
         '  <link name="base"/>\n',
         '  <joint name="base_weld" type="fixed">\n'
@@ -96,15 +104,20 @@ def acrobot_urdf(params: AcrobotParams) -> str:
         '    <child link="base"/>\n'
         '  </joint>\n',
     ]
-    actuated = set(params.actuated_joints)
+    limits = dict(zip(params.actuated_joints, params.torque_limit, strict=True))
     for i in range(1, n + 1):
-        parts.append(link_xml(i, params.masses[i - 1], params.lengths[i - 1], radius))
+        k = i - 1
+        parts.append(link_xml(i, params.masses[k], params.lengths[k], params.com[k],
+                              params.inertias[k], radius, link_radius))
         parent = "base" if i == 1 else f"link{i - 1}"
         offset = 0.0 if i == 1 else params.lengths[i - 2]
-        limit = params.torque_limit if i in actuated else None
-        parts.append(joint_xml(i, parent, offset, limit))
-    for i in sorted(actuated):
+        parts.append(joint_xml(i, parent, offset, limits.get(i), params.axes[k],
+                               params.damping[k]))
+    for i in params.actuated_joints:
         parts.append(transmission_xml(i))
+    # The last link's end (a Drake frame), so that its length reads back from the file.
+    parts.append(f'  <frame name="tip" link="link{n}" xyz="0 0 {_num(-params.lengths[-1])}" '
+                 'rpy="0 0 0"/>\n')
     parts.append("</robot>\n")
     return "".join(parts)
 
@@ -114,13 +127,3 @@ def write_urdf(params: AcrobotParams, path: str | Path) -> Path:
     path = Path(path)
     path.write_text(acrobot_urdf(params))
     return path
-
-
-def shipped_urdf_path(n_links: int) -> Path:
-    """Path of ``urdf/acrobot_{n}link.urdf`` in the source tree.
-
-    The shipped files are ``acrobot_urdf(default_params(n_links))``; a test keeps them
-    equal (regenerate with ``write_urdf(default_params(n), shipped_urdf_path(n))``). The
-    package itself never needs them: it generates the URDF from parameters.
-    """
-    return Path(__file__).resolve().parent.parent / "urdf" / f"acrobot_{n_links}link.urdf"

@@ -10,6 +10,6 @@ if not plan.success:
     raise SystemExit(f"swing-up failed: {plan.status}")
 tracker = design_tracking(params, plan)
 closed = simulate_closed_loop(params, tracker, x0=plan.x[0], duration=plan.duration_s + 5.0)
-report = upright_report(closed, params.torque_limit)
+report = upright_report(closed)
 print(f"closed loop: final error {report.final_error:.2e}, upright from {report.settle_time_s} s, "
       f"peak torque {report.peak_torque:.2f} N*m")

@@ -20,11 +20,19 @@ def test_every_term_matches_the_plant(n):
 
 
 def test_verify_detects_a_wrong_term(monkeypatch):
-    # Break one hand-derived term and the cross-check must say so.
+    # Break one hand-derived term, or the chain model's, and the cross-check must say so.
+    from drake_acrobot.dynamics import ChainDynamics
+
     real = eq.gravity_torque
     monkeypatch.setattr(eq, "gravity_torque", lambda p, q: 1.001 * real(p, q))
     report = verify_equations(n_links=2, samples=20)
-    assert not report.passed and report.worst["gravity"] > 1e-4
+    assert not report.passed and report.note["gravity"] > 1e-4
+    assert report.worst["gravity"] < 1e-10  # the chain's own model is still right
+    monkeypatch.setattr(eq, "gravity_torque", real)
+    damping = ChainDynamics.damping_torque
+    monkeypatch.setattr(ChainDynamics, "damping_torque", lambda self, v: 0.5 * damping(self, v))
+    report = verify_equations(n_links=4, samples=40)
+    assert not report.passed and report.worst["damping"] > 0.1
 
 
 @pytest.mark.parametrize("n", [2, 3])

@@ -7,20 +7,24 @@ import pytest
 from pydrake.autodiffutils import ExtractGradient, InitializeAutoDiff
 
 from drake_acrobot import AcrobotParams, default_params
-from drake_acrobot import equations as eq
+from drake_acrobot.dynamics import ChainDynamics
 from drake_acrobot.plant import load_acrobot
 from drake_acrobot.swingup import SwingUpProblem, _build
 from drake_acrobot.transcription import (
     SEGMENTS_PER_CONSTRAINT,
     HermiteSimpson,
-    PointMassModel,
     hermite_trajectories,
 )
 
 
 def _random_params(n, rng, **kwargs):
-    return AcrobotParams(masses=rng.uniform(0.3, 3.0, n).tolist(),
-                         lengths=rng.uniform(0.3, 2.0, n).tolist(), **kwargs)
+    """A random chain with its own centres of mass, inertias, damping and axes."""
+    masses, lengths = rng.uniform(0.3, 3.0, n), rng.uniform(0.3, 2.0, n)
+    return AcrobotParams(masses=tuple(masses), lengths=tuple(lengths),
+                         com=tuple(lengths * rng.uniform(-0.2, 1.1, n)),
+                         inertias=tuple(masses * lengths**2 * rng.uniform(0, 0.3, n)),
+                         damping=tuple(rng.uniform(0, 0.4, n)),
+                         axes=tuple(int(a) for a in rng.choice([-1, 1], n)), **kwargs)
 
 
 def _problem(params, knots=7, free=False):
@@ -30,54 +34,21 @@ def _problem(params, knots=7, free=False):
     return SwingUpProblem(params, knots=knots)
 
 
-@pytest.mark.parametrize("n", [2, 3])
-def test_dynamics_equal_the_hand_derived_equations_and_the_plant(n):
-    rng = np.random.default_rng(n)
-    for actuated in (None, (1,) if n == 2 else (1, 3)):
-        p = _random_params(n, rng, actuated_joints=actuated)
-        x, u = rng.normal(0, 2, (30, 2 * n)), rng.normal(0, 5, (30, p.n_inputs))
-        got = PointMassModel(p).dynamics(x, u)
-        want = np.array([eq.dynamics(p, xi, ui) for xi, ui in zip(x, u, strict=True)])
-        assert np.max(np.abs(got - want)) < 1e-10 * max(1.0, np.max(np.abs(want)))
-        plant = load_acrobot(params=p).plant
-        context = plant.CreateDefaultContext()
-        for xi, ui, fi in zip(x[:5], u[:5], got[:5], strict=True):
-            context.SetContinuousState(xi)
-            plant.get_actuation_input_port().FixValue(context, ui)
-            assert np.allclose(plant.EvalTimeDerivatives(context).CopyToVector(), fi,
-                               rtol=1e-10, atol=1e-10)
-
-
-@pytest.mark.parametrize("n", [2, 3])
-def test_analytic_jacobians_equal_the_complex_step(n):
-    rng = np.random.default_rng(10 + n)
-    p = _random_params(n, rng)
-    model = PointMassModel(p)
-    x, u = rng.normal(0, 2, (20, 2 * n)), rng.normal(0, 5, (20, p.n_inputs))
-    f, A, B = model.dynamics_and_jacobians(x, u)
-    assert np.allclose(f, model.dynamics(x, u), rtol=0, atol=1e-12)
-    step = 1e-30
-    for j in range(2 * n + p.n_inputs):
-        dz = np.zeros(2 * n + p.n_inputs, dtype=complex)
-        dz[j] = 1j * step
-        column = model.dynamics(x + dz[: 2 * n], u + dz[2 * n:]).imag / step
-        want = A[:, :, j] if j < 2 * n else B[:, :, j - 2 * n]
-        assert np.max(np.abs(column - want)) < 1e-9 * max(1.0, np.max(np.abs(want)))
-
-
-@pytest.mark.parametrize("n, uniform", [(2, True), (3, True), (2, False), (3, False)])
+@pytest.mark.parametrize("n, uniform", [(2, True), (3, True), (2, False), (3, False), (5, True)])
 def test_defects_equal_direct_collocation_on_the_plant(n, uniform):
     # At random points the NumPy defects are DirectCollocation's collocation constraints,
     # on a uniform grid and on a non-uniform fixed one. Inputs stay within the limit: the
     # plant clamps actuation to the URDF's effort limit.
     rng = np.random.default_rng(20 + n)
-    problem = _problem(_random_params(n, rng, torque_limit=10.0), knots=7)
+    actuated = tuple(range(2, n + 1)) if n < 5 else (1, 3, 5)  # an acrobot, or any joints
+    problem = _problem(_random_params(n, rng, torque_limit=10.0, actuated_joints=actuated),
+                       knots=7)
     times = None if uniform else np.concatenate([[0], np.cumsum(rng.uniform(0.2, 1.0, 6))])
     plant = load_acrobot(params=problem.params).plant
     dircol, prog = _build(problem, 7, plant, plant.CreateDefaultContext(),
                           plant.get_actuation_input_port().get_index(), times=times)
     ours = HermiteSimpson(problem, 7, times=times)
-    X, U = rng.normal(0, 2, (7, 2 * n)), rng.uniform(-10, 10, (7, n - 1))
+    X, U = rng.normal(0, 2, (7, 2 * n)), rng.uniform(-10, 10, (7, len(actuated)))
     z = np.zeros(prog.num_vars())
     for k in range(7):
         for var, value in [*zip(dircol.state(k), X[k], strict=True),
@@ -162,5 +133,6 @@ def test_reconstruction_interpolates_the_knots_with_the_dynamics_as_slopes():
     x_traj, u_traj = hermite_trajectories(p, t, x, u)
     for k in range(5):
         assert np.allclose(x_traj.value(t[k]).ravel(), x[k])
-        assert np.allclose(x_traj.EvalDerivative(t[k], 1).ravel(), eq.dynamics(p, x[k], u[k]))
+        assert np.allclose(x_traj.EvalDerivative(t[k], 1).ravel(),
+                           ChainDynamics(p).dynamics(x[k], u[k]))
     assert u_traj.value(0.25)[0, 0] == pytest.approx(0.5 * (u[0, 0] + u[1, 0]))

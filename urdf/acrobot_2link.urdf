@@ -10,7 +10,7 @@
     <inertial>
       <origin xyz="0 0 -1.0" rpy="0 0 0"/>
       <mass value="1.0"/>
-      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+      <inertia ixx="0.0" ixy="0" ixz="0" iyy="0.0" iyz="0" izz="0.0"/>
     </inertial>
     <visual>
       <origin xyz="0 0 -0.5" rpy="0 0 0"/>
@@ -37,7 +37,7 @@
     <inertial>
       <origin xyz="0 0 -1.0" rpy="0 0 0"/>
       <mass value="1.0"/>
-      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+      <inertia ixx="0.0" ixy="0" ixz="0" iyy="0.0" iyz="0" izz="0.0"/>
     </inertial>
     <visual>
       <origin xyz="0 0 -0.5" rpy="0 0 0"/>
@@ -66,4 +66,5 @@
     <joint name="joint2"/>
     <mechanicalReduction>1</mechanicalReduction>
   </transmission>
+  <frame name="tip" link="link2" xyz="0 0 -1.0" rpy="0 0 0"/>
 </robot>

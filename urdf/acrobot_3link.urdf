@@ -10,12 +10,12 @@
     <inertial>
       <origin xyz="0 0 -1.0" rpy="0 0 0"/>
       <mass value="1.0"/>
-      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+      <inertia ixx="0.0" ixy="0" ixz="0" iyy="0.0" iyz="0" izz="0.0"/>
     </inertial>
     <visual>
       <origin xyz="0 0 -0.5" rpy="0 0 0"/>
       <geometry>
-        <cylinder length="1.0" radius="0.02"/>
+        <cylinder length="1.0" radius="0.03"/>
       </geometry>
       <material name="link_blue"><color rgba="0.2 0.35 0.8 1"/></material>
     </visual>
@@ -37,12 +37,12 @@
     <inertial>
       <origin xyz="0 0 -1.0" rpy="0 0 0"/>
       <mass value="1.0"/>
-      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+      <inertia ixx="0.0" ixy="0" ixz="0" iyy="0.0" iyz="0" izz="0.0"/>
     </inertial>
     <visual>
       <origin xyz="0 0 -0.5" rpy="0 0 0"/>
       <geometry>
-        <cylinder length="1.0" radius="0.02"/>
+        <cylinder length="1.0" radius="0.03"/>
       </geometry>
       <material name="link_blue"><color rgba="0.2 0.35 0.8 1"/></material>
     </visual>
@@ -65,12 +65,12 @@
     <inertial>
       <origin xyz="0 0 -1.0" rpy="0 0 0"/>
       <mass value="1.0"/>
-      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+      <inertia ixx="0.0" ixy="0" ixz="0" iyy="0.0" iyz="0" izz="0.0"/>
     </inertial>
     <visual>
       <origin xyz="0 0 -0.5" rpy="0 0 0"/>
       <geometry>
-        <cylinder length="1.0" radius="0.02"/>
+        <cylinder length="1.0" radius="0.03"/>
       </geometry>
       <material name="link_blue"><color rgba="0.2 0.35 0.8 1"/></material>
     </visual>
@@ -99,4 +99,5 @@
     <joint name="joint3"/>
     <mechanicalReduction>1</mechanicalReduction>
   </transmission>
+  <frame name="tip" link="link3" xyz="0 0 -1.0" rpy="0 0 0"/>
 </robot>
