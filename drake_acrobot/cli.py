@@ -16,7 +16,13 @@ from collections.abc import Sequence
 import numpy as np
 
 from .errors import AcrobotError
-from .params import DEFAULT_MESH_TOLERANCE, DEFAULT_TORQUE_LIMIT, AcrobotParams
+from .params import (
+    DEFAULT_MESH_TOLERANCE,
+    DEFAULT_TORQUE_LIMIT,
+    MAX_LINKS,
+    MIN_LINKS,
+    AcrobotParams,
+)
 
 EXIT_CHECK_FAILED = 1
 EXIT_BAD_INPUT = 2
@@ -39,9 +45,11 @@ def _links(text: str) -> int:
     try:
         n = int(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"--links must be 2 or 3, got {text!r}") from None
-    if n not in (2, 3):
-        raise argparse.ArgumentTypeError(f"--links must be 2 or 3, got {n}")
+        raise argparse.ArgumentTypeError(f"--links must be an integer from {MIN_LINKS} to "
+                                         f"{MAX_LINKS}, got {text!r}") from None
+    if not MIN_LINKS <= n <= MAX_LINKS:
+        raise argparse.ArgumentTypeError(f"--links must be from {MIN_LINKS} to {MAX_LINKS}, "
+                                         f"got {n}")
     return n
 
 
@@ -59,16 +67,42 @@ def _number_or_none(option: str, nones: tuple[str, ...] = ("none",)):
 
 
 def add_model_arguments(p: argparse.ArgumentParser, *, torque_default: float | None) -> None:
-    """--links, --urdf, --masses, --lengths, --gravity, --torque-limit."""
-    p.add_argument("--links", type=_links, help="number of links, 2 or 3 (default 2)")
-    p.add_argument("--urdf", help="read the acrobot from this point-mass URDF instead "
-                                  "(masses, lengths, actuators, effort limit)")
-    p.add_argument("--masses", type=float, nargs="+", help="tip masses, kg (default all 1)")
-    p.add_argument("--lengths", type=float, nargs="+", help="link lengths, m (default all 1)")
+    """--links, --urdf, --masses, --lengths, --com, --inertias, --damping, --gravity,
+    --actuated, --torque-limit."""
+    p.add_argument("--links", type=_links,
+                   help=f"number of links, {MIN_LINKS} to {MAX_LINKS} (default 2)")
+    p.add_argument("--urdf", help="read the chain from this URDF instead: every link's mass, "
+                                  "centre of mass and inertia, the joints' axes and damping, "
+                                  "the actuators and their effort limits (or refuse it)")
+    p.add_argument("--masses", type=float, nargs="+", help="link masses, kg (default all 1)")
+    p.add_argument("--lengths", type=float, nargs="+",
+                   help="link lengths, joint to joint, m (default all 1)")
+    p.add_argument("--com", type=float, nargs="+",
+                   help="centre of mass of each link, m along it from its joint (default: "
+                        "the lengths, point masses at the tips)")
+    p.add_argument("--inertias", type=float, nargs="+",
+                   help="each link's inertia about its centre of mass, kg*m^2 (default all 0)")
+    p.add_argument("--damping", type=float, nargs="+",
+                   help="viscous damping at each joint, N*m*s/rad (default all 0)")
     p.add_argument("--gravity", type=float, default=9.81, help="m/s^2 (default 9.81)")
-    p.add_argument("--torque-limit", default=torque_default,
+    p.add_argument("--actuated", type=int, nargs="+",
+                   help="actuated joint numbers (default: all but the first; with --urdf, the "
+                        "file's actuators)")
+    p.add_argument("--torque-limit", nargs="+",
                    type=_number_or_none("--torque-limit", ("none", "inf", "unlimited")),
-                   help=f"|u| bound per actuated joint, N*m, or 'none' (default {torque_default})")
+                   help="|u| bound, N*m: one for every actuated joint or one each, or 'none' "
+                        f"(default {torque_default}; with --urdf, the file's effort limits)")
+    p.set_defaults(torque_default=torque_default)
+
+
+_PER_LINK = ("masses", "lengths", "com", "inertias", "damping")
+
+
+def _torque_limit(values: list | None):
+    """--torque-limit's values as AcrobotParams.torque_limit takes them."""
+    if values is None:
+        return None
+    return values[0] if len(values) == 1 else tuple(values)
 
 
 def params_from_args(args) -> AcrobotParams:
@@ -76,38 +110,72 @@ def params_from_args(args) -> AcrobotParams:
     if getattr(args, "urdf", None):
         return params_from_urdf_args(args)
     n = args.links = args.links or 2
-    masses = args.masses if args.masses is not None else [1.0] * n
-    lengths = args.lengths if args.lengths is not None else [1.0] * n
-    for name, values in (("--masses", masses), ("--lengths", lengths)):
+    given = {name: getattr(args, name) for name in _PER_LINK if getattr(args, name) is not None}
+    for name, values in given.items():
         if len(values) != n:
-            raise AcrobotError(f"{name} needs {n} values for --links {n}, got {len(values)}")
-    actuated = getattr(args, "actuated", None)
-    return AcrobotParams(masses=tuple(masses), lengths=tuple(lengths), gravity=args.gravity,
-                         torque_limit=args.torque_limit,
-                         actuated_joints=tuple(actuated) if actuated else None)
+            raise AcrobotError(f"--{name} needs {n} values for --links {n}, got {len(values)}")
+    limit = (args.torque_default if args.torque_limit is None
+             else _torque_limit(args.torque_limit))
+    return AcrobotParams(masses=tuple(given.get("masses", [1.0] * n)),
+                         lengths=tuple(given.get("lengths", [1.0] * n)),
+                         com=_tuple(given.get("com")), inertias=_tuple(given.get("inertias")),
+                         damping=_tuple(given.get("damping")), gravity=args.gravity,
+                         torque_limit=limit,
+                         actuated_joints=tuple(args.actuated) if args.actuated else None)
+
+
+def _tuple(values):
+    return None if values is None else tuple(values)
 
 
 def params_from_urdf_args(args) -> AcrobotParams:
+    """The chain read from ``--urdf`` (exactly, or refused), with the command line's explicit
+    --actuated and --torque-limit overriding the file (and saying so)."""
     from dataclasses import replace
 
-    from .plant import load_acrobot, params_from_model
+    from .plant import load_acrobot, read_chain
 
-    if args.masses is not None or args.lengths is not None:
-        raise AcrobotError("--urdf gives the masses and lengths; drop --masses/--lengths")
-    params = params_from_model(load_acrobot(urdf_path=args.urdf, gravity=args.gravity),
-                               gravity=args.gravity)
+    given = [f"--{name}" for name in _PER_LINK if getattr(args, name, None) is not None]
+    if given:
+        raise AcrobotError(f"--urdf gives the chain; drop {', '.join(given)}")
+    params = read_chain(load_acrobot(urdf_path=args.urdf, gravity=args.gravity))
     if args.links is not None and args.links != params.n_links:
         raise AcrobotError(f"--links {args.links} but {args.urdf} has {params.n_links} links")
     args.links = params.n_links
-    if params.torque_limit is None and args.torque_limit is not None:
-        params = replace(params, torque_limit=args.torque_limit)
+    actuated, limit = getattr(args, "actuated", None), getattr(args, "torque_limit", None)
+    default = getattr(args, "torque_default", None)
+    if actuated:
+        actuated = tuple(actuated)
+        if actuated != params.actuated_joints:
+            progress(f"--actuated {' '.join(map(str, actuated))} overrides {args.urdf}'s "
+                     f"actuated joints ({' '.join(map(str, params.actuated_joints)) or 'none'})")
+            params = replace(params, actuated_joints=actuated, torque_limit=None)
+    if limit is not None:
+        params = replace(params, torque_limit=_torque_limit(limit))
+        progress(f"--torque-limit {' '.join(map(str, limit))} overrides {args.urdf}'s effort "
+                 "limits")
+    elif default is not None and None in params.torque_limit:
+        joints = [j for j, x in zip(params.actuated_joints, params.torque_limit, strict=True)
+                  if x is None]
+        limits = tuple(default if x is None else x for x in params.torque_limit)
+        params = replace(params, torque_limit=limits)
+        progress(f"{args.urdf} gives joint(s) {', '.join(map(str, joints))} no effort limit; "
+                 f"using the default {default:g} N*m (--torque-limit to change)")
     return params
 
 
 def cmd_verify(args) -> int:
+    from .plant import read_urdf_text
     from .verify import format_report, verify_equations
 
-    report = verify_equations(n_links=args.links, samples=args.samples, seed=args.seed)
+    if args.urdf:
+        if args.links is not None:
+            raise AcrobotError("--urdf gives the chain; drop --links")
+        params = params_from_urdf_args(args)
+        report = verify_equations(params=params, urdf_text=read_urdf_text(args.urdf),
+                                  samples=args.samples, seed=args.seed)
+    else:
+        report = verify_equations(n_links=args.links or 2, samples=args.samples, seed=args.seed)
     print(json.dumps(report.to_dict(), indent=2) if args.json else format_report(report))
     return 0 if report.passed else EXIT_CHECK_FAILED
 
@@ -123,7 +191,7 @@ def cmd_simulate(args) -> int:
     if len(q0) != n or len(v0) != n:
         raise AcrobotError(f"--q0 and --v0 need {n} values each for --links {n}")
     check_integration(args.duration, args.accuracy, DEFAULT_INTEGRATOR, args.sample_dt)
-    progress(f"simulating the passive {n}-link acrobot for {args.duration:g} s")
+    progress(f"simulating the passive {n}-link chain for {args.duration:g} s")
     result = simulate_passive(params, x0=np.concatenate([q0, v0]), duration=args.duration,
                               accuracy=args.accuracy, sample_dt=args.sample_dt)
     out = export_passive(result, args.out)
@@ -134,14 +202,13 @@ def cmd_simulate(args) -> int:
 
 
 def problem_from_args(args, params):
-    from .swingup import DEFAULT_DURATION, SwingUpProblem
+    from .swingup import SwingUpProblem
 
     free = args.min_duration is not None or args.max_duration is not None
     if free and args.duration is not None:
         raise AcrobotError("give either --duration or --min-duration/--max-duration, not both")
     return SwingUpProblem(
-        params=params, knots=args.knots,
-        duration=None if free else (DEFAULT_DURATION if args.duration is None else args.duration),
+        params=params, knots=args.knots, duration=args.duration,
         min_duration=args.min_duration, max_duration=args.max_duration,
         duration_weight=args.duration_weight, angle_bound=args.angle_bound,
         speed_bound=args.speed_bound,
@@ -215,8 +282,12 @@ def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="drake-acrobot", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
-    p = sub.add_parser("verify", help="cross-check the hand-derived equations against the plant")
-    p.add_argument("--links", type=_links, default=2)
+    p = sub.add_parser("verify", help="cross-check the equations of motion against the plant")
+    p.add_argument("--links", type=_links,
+                   help=f"random chains of this many links, {MIN_LINKS} to {MAX_LINKS} "
+                        "(default 2)")
+    p.add_argument("--urdf", help="check the chain read from this URDF against its own plant")
+    p.add_argument("--gravity", type=float, default=9.81, help="m/s^2, with --urdf")
     p.add_argument("--samples", type=int, default=300, help="random states (default 300)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--json", action="store_true", help="print the report as JSON")
@@ -234,8 +305,6 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("analyze", help="eigenvalues and controllability at the equilibria")
     add_model_arguments(p, torque_default=None)
-    p.add_argument("--actuated", type=int, nargs="+",
-                   help="actuated joint numbers (default: all but the first)")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_analyze)
 

@@ -26,7 +26,8 @@ def test_verify_json(capsys, n):
     code, out, _ = run(capsys, "verify", "--links", n, "--samples", "50", "--json")
     report = json.loads(out)
     assert code == 0 and report["passed"]
-    assert max(report["worst"].values()) < 1e-10
+    assert max(report["model"].values()) < 1e-10
+    assert max(report["note_equations"].values()) < 1e-10
 
 
 def test_simulate_writes_files(capsys, tmp_path):
@@ -47,8 +48,8 @@ def test_simulate_writes_files(capsys, tmp_path):
 @pytest.mark.parametrize(
     "argv, words",
     [
-        (["verify", "--links", "5"], "--links must be 2 or 3"),
-        (["simulate", "--masses", "-1", "1", "--out", "X"], "masses[1] must be finite and > 0"),
+        (["verify", "--links", "11"], "--links must be from 2 to 10"),
+        (["simulate", "--masses", "-1", "1", "--out", "X"], "masses[1] must be > 0"),
         (["simulate", "--lengths", "1", "--out", "X"], "--lengths needs 2 values"),
         (["simulate", "--duration", "0", "--out", "X"], "duration must be"),
         (["simulate", "--q0", "1", "--out", "X"], "--q0 and --v0 need 2 values"),
@@ -100,7 +101,7 @@ def test_swingup_result_json_fields(swingup_dir):
     assert result["knots_meet_tolerance"] is (result["knot_integration_error"] <= 0.01)
     assert result["success"] is True and result["solver"] == "snopt" and result["knots"] == 11
     assert result["params"]["masses_kg"] == [1.0, 1.0]
-    assert result["params"]["torque_limit_Nm"] == 10.0
+    assert result["params"]["torque_limit_Nm"] == [10.0]
     assert result["boundary_error"] < 1e-6
 
 
@@ -150,7 +151,7 @@ def test_swingup_failure_writes_only_the_result(capsys, tmp_path):
         (["--duration", "4", "--min-duration", "3", "--max-duration", "5"], "not both"),
         (["--solver", "gurobi"], "invalid choice: 'gurobi'"),
         (["--torque-limit", "-1"], "torque_limit must be finite and > 0"),
-        (["--masses", "1", "0"], "masses[2] must be finite and > 0"),
+        (["--masses", "1", "0"], "masses[2] must be > 0"),
         (["--links", "3", "--lengths", "1", "1"], "--lengths needs 3 values"),
         (["--mesh-tolerance", "0"], "mesh_tolerance must be None or finite and > 0"),
         (["--mesh-tolerance", "tight"], "--mesh-tolerance must be a number or 'none'"),
@@ -189,7 +190,7 @@ def test_swingup_track_lands_and_open_loop_drifts(capsys, tmp_path):
 
 
 def test_simulate_from_a_urdf_file(capsys, tmp_path):
-    from drake_acrobot.urdf import shipped_urdf_path
+    from drake_acrobot.chains import shipped_urdf_path
 
     out = tmp_path / "u"
     code, stdout, _ = run(capsys, "simulate", "--urdf", str(shipped_urdf_path(3)), "--duration",
@@ -214,7 +215,7 @@ def test_broken_urdf_is_one_line_exit_2(capsys, tmp_path, text, words):
 
 
 def test_urdf_and_masses_conflict(capsys, tmp_path):
-    from drake_acrobot.urdf import shipped_urdf_path
+    from drake_acrobot.chains import shipped_urdf_path
 
     code, _, err = run(capsys, "simulate", "--urdf", str(shipped_urdf_path(2)), "--masses", "1",
                        "2", "--out", str(tmp_path / "o"))
