@@ -2,7 +2,8 @@
 
 Exit codes: 0 success; 1 a check failed (``verify`` found a term off, or
 ``swingup --track`` did not end upright); 2 bad input (one line on stderr naming
-the problem, before any work); 3 a solve failed (``result.json`` says so).
+the problem, before any work); 3 a solve failed (``result.json`` says so);
+130 interrupted (Ctrl-C), 143 terminated (SIGTERM): no output written either way.
 Progress goes to stderr, results to stdout and the output folder.
 """
 
@@ -10,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import signal
 import sys
 from collections.abc import Sequence
 
@@ -173,31 +175,50 @@ def cmd_verify(args) -> int:
             raise AcrobotError("--urdf gives the chain; drop --links")
         params = params_from_urdf_args(args)
         report = verify_equations(params=params, urdf_text=read_urdf_text(args.urdf),
-                                  samples=args.samples, seed=args.seed)
+                                  samples=args.samples, seed=args.seed, progress=progress)
     else:
-        report = verify_equations(n_links=args.links or 2, samples=args.samples, seed=args.seed)
+        report = verify_equations(n_links=args.links or 2, samples=args.samples, seed=args.seed,
+                                  progress=progress)
     print(json.dumps(report.to_dict(), indent=2) if args.json else format_report(report))
     return 0 if report.passed else EXIT_CHECK_FAILED
 
 
+def _json(data) -> str:
+    """JSON for stdout: NaN and infinities as null (JSON has neither)."""
+    from .results import _jsonable
+
+    return json.dumps(_jsonable(data))
+
+
 def cmd_simulate(args) -> int:
     from .export import export_passive
-    from .simulate import DEFAULT_INTEGRATOR, check_integration, simulate_passive
+    from .results import OutputFolder
+    from .simulate import DEFAULT_INTEGRATOR, check_integration, check_state, simulate_passive
 
+    for option, value in (("--torque-limit", args.torque_limit), ("--actuated", args.actuated)):
+        if value is not None:
+            raise AcrobotError(f"simulate runs the chain passive (u = 0): {option} has nothing "
+                               "to act on; drop it")
     params = params_from_args(args)
     n = params.n_links
-    q0 = np.array(args.q0 if args.q0 is not None else [np.pi / 3] + [0.0] * (n - 1))
-    v0 = np.array(args.v0 if args.v0 is not None else [0.0] * n)
+    q0 = args.q0 if args.q0 is not None else [np.pi / 3] + [0.0] * (n - 1)
+    v0 = args.v0 if args.v0 is not None else [0.0] * n
     if len(q0) != n or len(v0) != n:
-        raise AcrobotError(f"--q0 and --v0 need {n} values each for --links {n}")
+        raise AcrobotError(f"--q0 and --v0 need {n} values each for {n} links")
+    x0 = check_state(params, np.concatenate([q0, v0]), "--q0, --v0")
     check_integration(args.duration, args.accuracy, DEFAULT_INTEGRATOR, args.sample_dt)
-    progress(f"simulating the passive {n}-link chain for {args.duration:g} s")
-    result = simulate_passive(params, x0=np.concatenate([q0, v0]), duration=args.duration,
-                              accuracy=args.accuracy, sample_dt=args.sample_dt)
-    out = export_passive(result, args.out)
+    folder = OutputFolder(args.out, force=args.force)
+    try:
+        progress(f"simulating the passive {n}-link chain for {args.duration:g} s")
+        result = simulate_passive(params, x0=x0, duration=args.duration, accuracy=args.accuracy,
+                                  sample_dt=args.sample_dt, progress=progress)
+        out = export_passive(result, folder)
+    except BaseException:
+        folder.discard()
+        raise
     progress(f"energy drift {result.energy_drift:.2e} (relative); wrote {out}")
-    print(json.dumps({"out": str(out), "energy_drift": result.energy_drift,
-                      "wall_time_s": result.wall_time_s}))
+    print(_json({"out": str(out), "energy_drift": result.energy_drift,
+                 "wall_time_s": result.wall_time_s}))
     return 0
 
 
@@ -215,11 +236,31 @@ def problem_from_args(args, params):
     )
 
 
-def cmd_swingup(args) -> int:
-    from pathlib import Path
+MAX_EXTRA_TIME = 600.0  # s, of closed loop after the plan
+DEFAULT_EXTRA_TIME = 5.0
+DEFAULT_UPRIGHT_TOLERANCE = 1e-2
 
+
+def _tracking_options(args) -> tuple[float, float]:
+    """(--extra-time, --upright-tolerance), checked; they need --track."""
+    given = [o for o, v in (("--extra-time", args.extra_time),
+                            ("--upright-tolerance", args.upright_tolerance)) if v is not None]
+    if given and not args.track:
+        raise AcrobotError(f"{' and '.join(given)} set the closed-loop replay; add --track")
+    extra = DEFAULT_EXTRA_TIME if args.extra_time is None else args.extra_time
+    tolerance = (DEFAULT_UPRIGHT_TOLERANCE if args.upright_tolerance is None
+                 else args.upright_tolerance)
+    if not 0 <= extra <= MAX_EXTRA_TIME:
+        raise AcrobotError(f"--extra-time must be from 0 to {MAX_EXTRA_TIME:g} s, got {extra:g}")
+    if not 0 < tolerance <= np.pi:
+        raise AcrobotError(f"--upright-tolerance must be > 0 and at most pi, got {tolerance:g}")
+    return extra, tolerance
+
+
+def cmd_swingup(args) -> int:
     from .export import swingup_summary
     from .pipeline import run_swingup
+    from .results import OutputFolder
     from .solvers import resolve_solver
     from .strategy import Strategy
 
@@ -227,31 +268,30 @@ def cmd_swingup(args) -> int:
     problem = problem_from_args(args, params)
     solver = resolve_solver(args.solver)
     strategy = Strategy(mesh_tolerance=args.mesh_tolerance, workers=args.workers)
-    if not (args.extra_time >= 0 and args.upright_tolerance > 0):
-        raise AcrobotError("--extra-time must be >= 0 and --upright-tolerance > 0")
-    out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise AcrobotError(f"--out {out} exists and is not a folder")
+    extra_time, upright_tolerance = _tracking_options(args)
+    folder = OutputFolder(args.out, force=args.force)
     progress(f"planning the {params.n_links}-link swing-up: {problem.knots} knots, "
              f"solver {solver}")
-    run = run_swingup(problem, solver=solver, strategy=strategy, out=out, track=args.track,
-                      extra_time=args.extra_time, upright_tolerance=args.upright_tolerance,
+    run = run_swingup(problem, solver=solver, strategy=strategy, out=folder, track=args.track,
+                      extra_time=extra_time, upright_tolerance=upright_tolerance,
                       animation=not args.no_animation, progress=progress)
     plan = run.plan
     if not plan.success:
+        where = ("" if run.out == folder.path else
+                 f" (not into {args.out}, which keeps its earlier files)")
         print(f"drake-acrobot: swing-up failed: {plan.solver} ended with {plan.status} "
-              f"(cost {plan.cost:.4g}); wrote {out / 'result.json'}", file=sys.stderr)
+              f"(cost {plan.cost:.4g}); wrote {run.out / 'result.json'}{where}", file=sys.stderr)
         return EXIT_SOLVE_FAILED
     summary = swingup_summary(plan, run.reports)
-    keys = ["success", "solver", "status", "cost", "duration_s", "knots", "solve_time_s",
-            "boundary_error", "dynamics_error_max", "knot_integration_error",
+    keys = ["success", "solver", "status", "cost", "effort", "duration_s", "knots",
+            "solve_time_s", "boundary_error", "dynamics_error_max", "knot_integration_error",
             "replay_final_error", "replay_drift_time_s"]
     if args.track:
         keys += ["closed_loop_final_error", "closed_loop_settle_time_s"]
-    print(json.dumps({"out": str(out), **{k: summary[k] for k in keys}}))
+    print(_json({"out": str(run.out), **{k: summary[k] for k in keys}}))
     if plan.knots_meet_tolerance is False:
         print(f"drake-acrobot: warning: a segment misses its next knot by "
-              f"{plan.knot_integration_error:.2g} (> --mesh-tolerance {plan.knot_tolerance:g}) "
+              f"{plan.knot_integration_error:.3g} (> --mesh-tolerance {plan.knot_tolerance:g}) "
               f"when integrated on its own; more --knots help", file=sys.stderr)
     if run.landed is False:
         print("drake-acrobot: the closed loop did not end upright", file=sys.stderr)
@@ -274,8 +314,17 @@ def cmd_analyze(args) -> int:
             print(f"  unstable: {len(r.unstable)}; controllability rank {r.rank} of "
                   f"{r.state_dimension} ({'controllable' if r.controllable else 'NOT'}); "
                   f"singular values min/max {r.min_over_max:.3e}; "
-                  f"plant vs hand-derived A,B mismatch {r.linearization_mismatch:.1e}")
+                  f"plant vs model A,B mismatch {r.linearization_mismatch:.1e}")
     return 0
+
+
+def _add_out_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--out", required=True,
+                   help="output folder: new, empty, or an earlier drake-acrobot output (replaced "
+                        "whole); a folder holding anything else needs --force")
+    p.add_argument("--force", action="store_true",
+                   help="write into a folder that holds other files: the run's files replace "
+                        "those of the same names, every other file stays")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -288,7 +337,8 @@ def build_parser() -> argparse.ArgumentParser:
                         "(default 2)")
     p.add_argument("--urdf", help="check the chain read from this URDF against its own plant")
     p.add_argument("--gravity", type=float, default=9.81, help="m/s^2, with --urdf")
-    p.add_argument("--samples", type=int, default=300, help="random states (default 300)")
+    p.add_argument("--samples", type=int, default=300,
+                   help="random states, 1 to 20000 (default 300)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--json", action="store_true", help="print the report as JSON")
     p.set_defaults(func=cmd_verify)
@@ -300,7 +350,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--duration", type=float, default=10.0, help="s (default 10)")
     p.add_argument("--accuracy", type=float, default=1e-10, help="integrator target accuracy")
     p.add_argument("--sample-dt", type=float, default=0.01, help="logging period, s")
-    p.add_argument("--out", required=True, help="output folder (replaced whole)")
+    _add_out_arguments(p)
     p.set_defaults(func=cmd_simulate)
 
     p = sub.add_parser("analyze", help="eigenvalues and controllability at the equilibria")
@@ -312,12 +362,14 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("swingup", help="plan the swing-up by DirectCollocation and replay it")
     add_model_arguments(p, torque_default=DEFAULT_TORQUE_LIMIT)
-    p.add_argument("--out", required=True, help="output folder (replaced whole)")
-    p.add_argument("--solver", default="auto", choices=SOLVER_NAMES,
+    _add_out_arguments(p)
+    p.add_argument("--solver", default="auto", choices=SOLVER_NAMES, type=str.lower,
                    help="NLP solver (default auto: snopt, else ipopt, else nlopt)")
     p.add_argument("--knots", type=int,
-                   help="collocation knots (default 41 for 2 links, 81 for 3)")
-    p.add_argument("--duration", type=float, help="fixed duration, s (default 4)")
+                   help="collocation knots, 3 to 401 (default 41 for 2 links, 81 for more)")
+    p.add_argument("--duration", type=float,
+                   help="fixed duration, s, at most 60 (default 4 s * sqrt(mean link length / "
+                        "1 m): 4 s for the note's chains)")
     p.add_argument("--min-duration", type=float, help="free duration: lower bound, s")
     p.add_argument("--max-duration", type=float, help="free duration: upper bound, s")
     p.add_argument("--duration-weight", type=float, default=0.0,
@@ -336,17 +388,33 @@ def build_parser() -> argparse.ArgumentParser:
                    help="skip animation.gif/.mp4 and meshcat.html")
     p.add_argument("--track", action="store_true",
                    help="also replay in closed loop: TVLQR on the plan, then LQR balance")
-    p.add_argument("--extra-time", type=float, default=5.0,
-                   help="closed-loop run past the plan's end, s (default 5)")
-    p.add_argument("--upright-tolerance", type=float, default=1e-2,
-                   help="|wrapped state error| counted as upright (default 1e-2)")
+    p.add_argument("--extra-time", type=float,
+                   help=f"with --track: closed-loop run past the plan's end, s, at most "
+                        f"{MAX_EXTRA_TIME:g} (default {DEFAULT_EXTRA_TIME:g})")
+    p.add_argument("--upright-tolerance", type=float,
+                   help="with --track: |wrapped state error| counted as upright (default "
+                        f"{DEFAULT_UPRIGHT_TOLERANCE:g})")
     p.set_defaults(func=cmd_swingup)
     return parser
+
+
+class Terminated(BaseException):
+    """SIGTERM, raised where the program is, so that it stops as Ctrl-C does: temporary
+    folders removed, worker processes stopped."""
+
+
+def _terminate(_signum, _frame):
+    raise Terminated()
+
+
+EXIT_INTERRUPTED = 130  # 128 + SIGINT
+EXIT_TERMINATED = 143  # 128 + SIGTERM
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    previous = signal.signal(signal.SIGTERM, _terminate)
     try:
         return args.func(args)
     except AcrobotError as err:
@@ -354,7 +422,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         print("drake-acrobot: interrupted", file=sys.stderr)
-        return 130
+        return EXIT_INTERRUPTED
+    except Terminated:
+        print("drake-acrobot: terminated", file=sys.stderr)
+        return EXIT_TERMINATED
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 if __name__ == "__main__":

@@ -24,3 +24,7 @@ class ProblemError(AcrobotError):
 
 class SolverUnavailableError(AcrobotError):
     """A solver was asked for by name but is unknown or not available here."""
+
+
+class OutputError(AcrobotError):
+    """An output folder that cannot be written, or that holds a user's files."""

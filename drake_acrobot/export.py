@@ -5,11 +5,16 @@ from __future__ import annotations
 from pathlib import Path
 
 from . import render
-from .results import atomic_output_dir, state_header, write_csv, write_json
+from .results import OutputFolder, atomic_output_dir, state_header, write_csv, write_json
 
 
-def export_passive(result, out: str | Path) -> Path:
-    """``trajectory.csv``, ``passive.png`` (angles and energy), ``frames.png``, ``result.json``."""
+def _path(out) -> Path:
+    return out.path if isinstance(out, OutputFolder) else Path(out)
+
+
+def export_passive(result, out: str | Path | OutputFolder) -> Path:
+    """``trajectory.csv``, ``passive.png`` (angles and energy), ``frames.png``, ``result.json``,
+    into ``out`` (see :class:`~drake_acrobot.results.OutputFolder` for what it may replace)."""
     p = result.params
     with atomic_output_dir(out) as tmp:
         write_csv(tmp / "trajectory.csv", state_header(p.n_links), [result.t, result.x])
@@ -25,7 +30,7 @@ def export_passive(result, out: str | Path) -> Path:
             "energy_scale_J": p.energy_scale,
             "wall_time_s": result.wall_time_s,
         })
-    return Path(out)
+    return _path(out)
 
 
 def swingup_summary(plan, replay_reports: dict | None = None) -> dict:
@@ -39,7 +44,11 @@ def swingup_summary(plan, replay_reports: dict | None = None) -> dict:
         "status": plan.status,
         "success": plan.success,
         "cost": plan.cost,
-        "cost_units": "N^2 m^2 s (integral of u^T u dt)",
+        "cost_units": "N^2 m^2 s: the transcription's objective, the trapezoid rule of the "
+                      "integral of u^T u dt (+ duration_weight * T for a free duration)",
+        "effort": plan.effort if plan.success else None,
+        "effort_units": "N^2 m^2 s: the exact integral of u^T u dt over the first-order-hold "
+                        "input",
         "duration_s": plan.duration_s,
         "knots": plan.knots,
         "solve_time_s": plan.solve_time_s,
@@ -67,10 +76,11 @@ def swingup_summary(plan, replay_reports: dict | None = None) -> dict:
     return summary
 
 
-def export_swingup(plan, out: str | Path, *, replays: dict | None = None,
+def export_swingup(plan, out: str | Path | OutputFolder, *, replays: dict | None = None,
                    replay_reports: dict | None = None, animation: bool = True,
                    progress=None) -> Path:
-    """Write a plan's files into ``out`` (replaced whole, or left untouched on error).
+    """Write a plan's files into ``out`` (see :class:`~drake_acrobot.results.OutputFolder` for
+    what it may replace; left untouched on error).
 
     A failed plan writes only ``result.json``. A successful one adds
     ``trajectory.csv`` (knots), ``trajectory_dense.csv`` (1 ms), the PNG plots
@@ -105,4 +115,4 @@ def export_swingup(plan, out: str | Path, *, replays: dict | None = None,
                 ts = np.arange(0.0, plan.duration_s + 1e-9, 1 / 30)
                 render.save_meshcat_html(p, ts, render.sample_trajectory(plan.x_trajectory, ts),
                                          tmp / "meshcat.html")
-    return Path(out)
+    return _path(out)

@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .export import export_swingup
+from .results import OutputFolder
 from .simulate import compare_to_plan, replay_open_loop
 from .swingup import DEFAULT_STRATEGY, Strategy, SwingUpProblem, SwingUpResult, plan_swingup
 
@@ -32,7 +33,7 @@ def run_swingup(
     *,
     solver: str = "auto",
     strategy: Strategy = DEFAULT_STRATEGY,
-    out: str | Path | None = None,
+    out: str | Path | OutputFolder | None = None,
     track: bool = False,
     extra_time: float = 5.0,
     upright_tolerance: float = 1e-2,
@@ -40,17 +41,32 @@ def run_swingup(
     progress: Callable[[str], None] | None = None,
 ) -> SwingUpRun:
     """Plan; if it succeeds, replay it open loop and, with ``track``, in closed loop
-    (TVLQR on the plan, then LQR) for ``extra_time`` s past its end; write ``out``.
+    (TVLQR on the plan, then LQR) for ``extra_time`` s past its end; write ``out`` (a path,
+    checked before planning, or an :class:`~drake_acrobot.results.OutputFolder`).
 
-    A failed plan writes only ``result.json`` (``success: false``) and is returned as is.
+    A failed plan writes only ``result.json`` (``success: false``), where it destroys nothing
+    (``OutputFolder.for_failure``: ``out`` if it was new or empty, else ``<out>.failed``), and
+    is returned as is; ``SwingUpRun.out`` says where.
     """
-    say = progress or (lambda _m: None)
+    folder = OutputFolder(out) if out is not None and not isinstance(out, OutputFolder) else out
+    try:
+        return _run(problem, solver, strategy, folder, track, extra_time, upright_tolerance,
+                    animation, progress or (lambda _m: None))
+    except BaseException:
+        if folder is not None:
+            folder.discard()
+        raise
+
+
+def _run(problem, solver, strategy, folder, track, extra_time, upright_tolerance, animation,
+         say) -> SwingUpRun:
     plan = plan_swingup(problem, solver=solver, strategy=strategy,
                         progress=lambda m: say(f"  {m}"))
     if not plan.success:
-        if out is not None:
-            export_swingup(plan, out)
-        return SwingUpRun(plan, out=None if out is None else Path(out))
+        if folder is None:
+            return SwingUpRun(plan)
+        failed = folder.for_failure()
+        return SwingUpRun(plan, out=export_swingup(plan, failed))
     say(f"plan found: cost {plan.cost:.4g}, {plan.solve_time_s:.2f} s; replaying open loop")
     params = problem.params
     replay = replay_open_loop(params, u_trajectory=plan.u_trajectory, x0=plan.x[0],
@@ -71,7 +87,8 @@ def run_swingup(
         reports["closed loop"] = report
         say(f"closed loop: final error {report.final_error:.2e}, upright from "
             f"{report.settle_time_s} s, peak torque {report.peak_torque:.2f} N*m")
-    if out is not None:
-        export_swingup(plan, out, replays=replays, replay_reports=reports, animation=animation,
-                       progress=say)
-    return SwingUpRun(plan, replays, reports, None if out is None else Path(out))
+    written = None
+    if folder is not None:
+        written = export_swingup(plan, folder, replays=replays, replay_reports=reports,
+                                 animation=animation, progress=say)
+    return SwingUpRun(plan, replays, reports, written)

@@ -40,6 +40,7 @@ import math
 import multiprocessing
 import os
 import queue
+import signal
 import sys
 import threading
 import time
@@ -159,9 +160,10 @@ class Strategy:
         if not isinstance(self.mesh_rounds, int) or self.mesh_rounds < 1:
             raise ProblemError(f"Strategy.mesh_rounds must be an integer >= 1, "
                                f"got {self.mesh_rounds!r}")
-        if self.workers is not None and (not isinstance(self.workers, int) or self.workers < 1):
-            raise ProblemError(f"Strategy.workers must be None or an integer >= 1, "
-                               f"got {self.workers!r}")
+        if self.workers is not None and (not isinstance(self.workers, int)
+                                         or not 1 <= self.workers <= MAX_WORKERS):
+            raise ProblemError(f"Strategy.workers must be None or an integer from 1 to "
+                               f"{MAX_WORKERS}, got {self.workers!r}")
 
     def seed_iterations_for(self, problem) -> int:
         """IPOPT's cap per seed of ``problem``. Measured on the default problems (24 starts):
@@ -203,6 +205,7 @@ class Strategy:
 
 
 REFINERS = ("snopt", "ipopt", "nlopt")
+MAX_WORKERS = 64
 
 PRUNE_RATIO = 1.5
 """Paths costing more than this times the cheapest after a refinement wait (see
@@ -326,8 +329,13 @@ _OUTBOX = None  # in a worker process: the queue its polish progress lines go to
 
 
 def _set_outbox(outbox) -> None:
+    """A worker's initializer: its progress queue, and the default SIGTERM (so that stopping
+    the pool stops it, whatever handler the parent had) and no SIGINT (Ctrl-C reaches the
+    parent, which stops the pool)."""
     global _OUTBOX
     _OUTBOX = outbox
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def _run_polish_job(polish, key, samples):

@@ -137,7 +137,7 @@ def test_swingup_failure_writes_only_the_result(capsys, tmp_path):
                        "--solver", "snopt", "--no-animation", "--out", str(out))
     assert code == 3
     assert "swing-up failed" in err.strip().splitlines()[-1]
-    assert [p.name for p in out.iterdir()] == ["result.json"]
+    assert sorted(p.name for p in out.iterdir()) == [".drake-acrobot.json", "result.json"]
     result = json.loads((out / "result.json").read_text())
     assert result["success"] is False and result["status"] != "kSolutionFound"
 
@@ -145,7 +145,7 @@ def test_swingup_failure_writes_only_the_result(capsys, tmp_path):
 @pytest.mark.parametrize(
     "argv, words",
     [
-        (["--knots", "2"], "knots must be an integer >= 3"),
+        (["--knots", "2"], "knots must be an integer from 3 to 401"),
         (["--duration", "0"], "duration must be finite and > 0"),
         (["--min-duration", "5", "--max-duration", "3"], "exceeds max_duration"),
         (["--duration", "4", "--min-duration", "3", "--max-duration", "5"], "not both"),
@@ -155,7 +155,7 @@ def test_swingup_failure_writes_only_the_result(capsys, tmp_path):
         (["--links", "3", "--lengths", "1", "1"], "--lengths needs 3 values"),
         (["--mesh-tolerance", "0"], "mesh_tolerance must be None or finite and > 0"),
         (["--mesh-tolerance", "tight"], "--mesh-tolerance must be a number or 'none'"),
-        (["--workers", "0"], "workers must be None or an integer >= 1"),
+        (["--workers", "0"], "workers must be None or an integer from 1 to 64"),
     ],
 )
 def test_swingup_bad_arguments_fail_before_solving(capsys, tmp_path, argv, words):
