@@ -38,6 +38,28 @@ DEFAULT_MESH_TOLERANCE = 1e-2
 """rad, rad/s: the swing-up's default bound on every segment's independent-integration error
 (``Strategy.mesh_tolerance``)."""
 
+BOUNDS = {
+    "masses": (1e-6, 1e6),  # kg
+    "lengths": (1e-4, 1e4),  # m
+    "com": (-1e4, 1e4),  # m
+    "inertias": (0.0, 1e8),  # kg*m^2
+    "damping": (0.0, 1e6),  # N*m*s/rad
+    "gravity": (0.0, 1e3),  # m/s^2
+    "torque_limit": (1e-9, 1e6),  # N*m
+}
+"""The physically meaningful range of every parameter (inclusive; SI units). Outside it the
+equations are numerically meaningless (a 1e-300 kg link makes the mass matrix singular in
+floating point), so :class:`AcrobotParams` refuses it, naming the bound."""
+
+
+def _in_range(name: str, values: tuple[float, ...]) -> tuple[float, ...]:
+    low, high = BOUNDS[name]
+    for i, x in enumerate(values, start=1):
+        if not low <= x <= high:
+            raise ParameterError(f"{name}[{i}] = {x!r} is outside the supported range "
+                                 f"[{low:g}, {high:g}]")
+    return values
+
 
 def _numbers(name: str, values, count: int | None = None) -> tuple[float, ...]:
     """``values`` as a tuple of finite floats (``count`` of them, if given)."""
@@ -87,23 +109,26 @@ class AcrobotParams:
     axes: tuple[int, ...] | None = None
 
     def __post_init__(self) -> None:
-        masses = _positive("masses", _numbers("masses", self.masses))
+        masses = _in_range("masses", _positive("masses", _numbers("masses", self.masses)))
         n = check_link_count(len(masses))
-        lengths = _positive("lengths", _numbers("lengths", self.lengths))
+        lengths = _in_range("lengths", _positive("lengths", _numbers("lengths", self.lengths)))
         if len(lengths) != n:
             raise ParameterError(
                 f"masses has {n} entries but lengths has {len(lengths)}; "
                 "give one mass and one length per link"
             )
-        com = lengths if self.com is None else _numbers("com", self.com, n)
-        inertias = (0.0,) * n if self.inertias is None else _positive(
-            "inertias", _numbers("inertias", self.inertias, n), zero=True)
-        damping = (0.0,) * n if self.damping is None else _positive(
-            "damping", _numbers("damping", self.damping, n), zero=True)
+        com = lengths if self.com is None else _in_range("com", _numbers("com", self.com, n))
+        inertias = (0.0,) * n if self.inertias is None else _in_range("inertias", _positive(
+            "inertias", _numbers("inertias", self.inertias, n), zero=True))
+        damping = (0.0,) * n if self.damping is None else _in_range("damping", _positive(
+            "damping", _numbers("damping", self.damping, n), zero=True))
         axes = (-1,) * n if self.axes is None else self._check_axes(n)
         g = _as_float("gravity", self.gravity)
         if not math.isfinite(g) or g < 0.0:
             raise ParameterError(f"gravity must be finite and >= 0, got {self.gravity!r}")
+        if g > BOUNDS["gravity"][1]:
+            raise ParameterError(f"gravity = {g!r} is outside the supported range "
+                                 f"[0, {BOUNDS['gravity'][1]:g}] m/s^2")
         actuated = self._check_actuated(n)
         limits = self._check_limits(len(actuated))
         if masses[-1] * com[-1] ** 2 + inertias[-1] <= 0.0:
@@ -164,6 +189,9 @@ class AcrobotParams:
                 raise ParameterError(
                     f"torque_limit must be finite and > 0 (or None for no limit), got {value!r}"
                 )
+            if x > BOUNDS["torque_limit"][1]:
+                raise ParameterError(f"torque_limit = {x!r} is outside the supported range "
+                                     f"(0, {BOUNDS['torque_limit'][1]:g}] N*m (None: no limit)")
             out.append(x)
         return tuple(out)
 

@@ -28,6 +28,11 @@ from .plant import load_acrobot
 
 DEFAULT_INTEGRATOR = "runge_kutta5"
 DEFAULT_ACCURACY = 1e-10
+MAX_DURATION = 1000.0  # s, of one simulation
+MAX_SAMPLES = 1_000_000  # logged samples of one simulation
+ACCURACY_RANGE = (1e-14, 1e-2)  # the integrator's relative target accuracy
+MAX_ANGLE = 1000.0  # rad, |q| of an initial state
+MAX_SPEED = 1000.0  # rad/s, |v| of an initial state
 
 
 @dataclass(frozen=True)
@@ -84,9 +89,13 @@ class DissipatedEnergy(LeafSystem):
 
 
 def check_state(params: AcrobotParams, x0, name: str = "x0") -> np.ndarray:
-    """``x0`` as a float array of length 2n; raises ProblemError otherwise."""
+    """``x0`` as a float array of length 2n; raises ProblemError otherwise (also for angles
+    beyond +-``MAX_ANGLE`` rad or speeds beyond +-``MAX_SPEED`` rad/s)."""
     n = params.n_links
-    x0 = np.asarray(x0, dtype=float).reshape(-1)
+    try:
+        x0 = np.asarray(x0, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise ProblemError(f"{name} must be numbers, got {x0!r}") from None
     if x0.shape == (n,):
         x0 = np.concatenate([x0, np.zeros(n)])
     if x0.shape != (2 * n,) or not np.all(np.isfinite(x0)):
@@ -94,14 +103,32 @@ def check_state(params: AcrobotParams, x0, name: str = "x0") -> np.ndarray:
             f"{name} must be {n} finite angles (rad) or {2 * n} finite values [q, v], "
             f"got {np.asarray(x0).tolist()}"
         )
+    if np.max(np.abs(x0[:n])) > MAX_ANGLE or np.max(np.abs(x0[n:])) > MAX_SPEED:
+        raise ProblemError(f"{name} is outside the supported range: |q| <= {MAX_ANGLE:g} rad, "
+                           f"|v| <= {MAX_SPEED:g} rad/s, got {x0.tolist()}")
     return x0
 
 
 def check_integration(duration: float, accuracy: float, integrator: str, sample_dt: float) -> None:
-    """Raise ProblemError for a non-positive duration, accuracy or period, or unknown scheme."""
+    """Raise ProblemError for a duration outside (0, ``MAX_DURATION``] s, an accuracy outside
+    ``ACCURACY_RANGE``, a logging period that gives fewer than 10 or more than ``MAX_SAMPLES``
+    samples, or an unknown integration scheme."""
     for name, value in (("duration", duration), ("accuracy", accuracy), ("sample_dt", sample_dt)):
-        if not np.isfinite(value) or value <= 0:
+        if not isinstance(value, int | float) or not np.isfinite(value) or value <= 0:
             raise ProblemError(f"{name} must be finite and > 0, got {value!r}")
+    if duration > MAX_DURATION:
+        raise ProblemError(f"duration must be at most {MAX_DURATION:g} s, got {duration!r}")
+    low, high = ACCURACY_RANGE
+    if not low <= accuracy <= high:
+        raise ProblemError(f"accuracy must be from {low:g} to {high:g} (relative), "
+                           f"got {accuracy!r}")
+    if sample_dt > duration / 10:
+        raise ProblemError(f"sample_dt {sample_dt:g} s leaves fewer than 10 samples of a "
+                           f"{duration:g} s run; use at most {duration / 10:g} s")
+    if duration / sample_dt > MAX_SAMPLES:
+        raise ProblemError(f"sample_dt {sample_dt:g} s gives {duration / sample_dt:.3g} samples "
+                           f"of a {duration:g} s run; at most {MAX_SAMPLES:g} are kept: use at "
+                           f"least {duration / MAX_SAMPLES:.3g} s")
     if integrator not in GetIntegrationSchemes():
         raise ProblemError(
             f"unknown integrator {integrator!r}; choose one of {', '.join(GetIntegrationSchemes())}"
@@ -119,11 +146,14 @@ def run_simulation(
     accuracy: float = DEFAULT_ACCURACY,
     integrator: str = DEFAULT_INTEGRATOR,
     sample_dt: float = 0.01,
+    progress: Callable[[str], None] | None = None,
 ) -> SimulationResult:
     """Build the diagram, simulate from ``x0`` for ``duration`` s and log state and input.
 
     ``u_port`` is the output port wired to the plant's actuation input (logged as
     ``u``); with ``None`` the actuation input is fixed at zero (a passive run).
+    ``progress`` (optional) hears how far the simulation is, every ``PROGRESS_S`` s of wall
+    time.
     """
     check_integration(duration, accuracy, integrator, sample_dt)
     x_log = LogVectorOutput(plant.get_state_output_port(), builder, sample_dt)
@@ -143,6 +173,8 @@ def run_simulation(
     ResetIntegratorFromFlags(simulator, integrator, max_step_size=0.1)
     simulator.get_mutable_integrator().set_target_accuracy(accuracy)
     start = time.perf_counter()
+    if progress is not None:
+        simulator.set_monitor(_progress_monitor(progress, duration, start))
     simulator.Initialize()
     simulator.AdvanceTo(duration)
     wall = time.perf_counter() - start
@@ -158,6 +190,28 @@ def run_simulation(
     return SimulationResult(params, t, x, u, energy, dissipated, integrator, accuracy, wall)
 
 
+PROGRESS_S = 2.0
+
+
+def _progress_monitor(say: Callable[[str], None], duration: float, start: float):
+    """A ``Simulator`` monitor that says how far the simulation is, at most every
+    ``PROGRESS_S`` s of wall time."""
+    from pydrake.systems.framework import EventStatus
+
+    last = [start]
+
+    def monitor(context):
+        now = time.perf_counter()
+        if now - last[0] >= PROGRESS_S:
+            last[0] = now
+            t = context.get_time()
+            say(f"simulated {t:.3g} of {duration:g} s ({100 * t / duration:.0f} %), "
+                f"{now - start:.0f} s")
+        return EventStatus.Succeeded()
+
+    return monitor
+
+
 def simulate_passive(
     params: AcrobotParams,
     *,
@@ -166,18 +220,20 @@ def simulate_passive(
     accuracy: float = DEFAULT_ACCURACY,
     integrator: str = DEFAULT_INTEGRATOR,
     sample_dt: float = 0.01,
+    progress: Callable[[str], None] | None = None,
 ) -> SimulationResult:
-    """Simulate the unactuated acrobot (u = 0) from ``x0`` for ``duration`` s.
+    """Simulate the unactuated chain (u = 0) from ``x0`` for ``duration`` s.
 
     ``x0`` is ``[q, v]`` or just ``q`` (then v = 0); the note's runs start at
     ``q = [pi/3, 0]`` and ``[pi/3, 0, 0]``.
     """
     x0 = check_state(params, x0)
+    check_integration(duration, accuracy, integrator, sample_dt)
     builder = DiagramBuilder()
     plant = load_acrobot(params=params, builder=builder).plant
     return run_simulation(
         builder, plant, params=params, x0=x0, duration=duration,
-        accuracy=accuracy, integrator=integrator, sample_dt=sample_dt,
+        accuracy=accuracy, integrator=integrator, sample_dt=sample_dt, progress=progress,
     )
 
 

@@ -49,6 +49,11 @@ __all__ = [
 ]
 
 DEFAULT_DURATION = 4.0  # s, for the note's chains (1 m links)
+MAX_KNOTS = 401
+"""Most knots a swing-up may have (more take minutes per solve and gain nothing measurable)."""
+MAX_DURATION = 60.0  # s, the longest swing-up (fixed, or a free one's bounds)
+MAX_ANGLE_BOUND = 100.0  # rad
+MAX_SPEED_BOUND = 1e4  # rad/s
 
 
 def default_knots(params: AcrobotParams) -> int:
@@ -98,8 +103,10 @@ class SwingUpProblem:
                                "give it one (actuated_joints, or --actuated)")
         if self.knots is None:
             object.__setattr__(self, "knots", default_knots(self.params))
-        if not isinstance(self.knots, int) or self.knots < 3:
-            raise ProblemError(f"knots must be an integer >= 3, got {self.knots!r}")
+        if isinstance(self.knots, bool) or not isinstance(self.knots, int) or not \
+                3 <= self.knots <= MAX_KNOTS:
+            raise ProblemError(f"knots must be an integer from 3 to {MAX_KNOTS}, "
+                               f"got {self.knots!r}")
         if self.duration is None and self.min_duration is None and self.max_duration is None:
             object.__setattr__(self, "duration", default_duration(self.params))
         if self.duration is not None:
@@ -116,11 +123,15 @@ class SwingUpProblem:
                     f"min_duration {self.min_duration} s exceeds max_duration "
                     f"{self.max_duration} s"
                 )
-        if not math.isfinite(self.duration_weight) or self.duration_weight < 0:
+        if not isinstance(self.duration_weight, int | float) or \
+                not math.isfinite(self.duration_weight) or self.duration_weight < 0:
             raise ProblemError(f"duration_weight must be >= 0, got {self.duration_weight!r}")
-        for name in ("angle_bound", "speed_bound"):
+        if self.duration_weight and self.duration is not None:
+            raise ProblemError("duration_weight prices a free duration; with a fixed duration it "
+                               "would only add a constant to the cost")
+        for name, most in (("angle_bound", MAX_ANGLE_BOUND), ("speed_bound", MAX_SPEED_BOUND)):
             if getattr(self, name) is not None:
-                _positive(name, getattr(self, name))
+                _positive(name, getattr(self, name), most)
 
     @property
     def x_start(self) -> np.ndarray:
@@ -153,9 +164,13 @@ class SwingUpProblem:
         }
 
 
-def _positive(name: str, value) -> None:
-    if not isinstance(value, int | float) or not math.isfinite(value) or value <= 0:
+def _positive(name: str, value, most: float = None) -> None:
+    if isinstance(value, bool) or not isinstance(value, int | float) or \
+            not math.isfinite(value) or value <= 0:
         raise ProblemError(f"{name} must be finite and > 0, got {value!r}")
+    most = MAX_DURATION if most is None else most
+    if value > most:
+        raise ProblemError(f"{name} must be at most {most:g}, got {value!r}")
 
 
 @dataclass(frozen=True)
@@ -214,6 +229,20 @@ class SwingUpResult:
         if self.knot_tolerance is None or not self.success:
             return None
         return bool(self.knot_integration_error <= self.knot_tolerance)
+
+    @property
+    def effort(self) -> float:
+        """The exact integral of u^T u over the first-order-hold input, N^2 m^2 s (``cost`` is
+        the transcription's trapezoid rule of it, plus ``duration_weight * T``)."""
+        return effort_integral(self.t, self.u)
+
+
+def effort_integral(t: np.ndarray, u: np.ndarray) -> float:
+    """integral u^T u dt, exactly, for u linear between the knots ``t`` (N^2 m^2 s)."""
+    t, u = np.asarray(t, dtype=float), np.asarray(u, dtype=float)
+    h = np.diff(t)
+    a, b = u[:-1], u[1:]
+    return float(np.sum(h / 3 * np.sum(a * a + a * b + b * b, axis=1)))
 
 
 def _build(problem: SwingUpProblem, knots: int, system, context, input_port_index,

@@ -29,6 +29,8 @@ where the plant's value is 0), worst over all samples.
 
 from __future__ import annotations
 
+import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -46,7 +48,8 @@ TERMS = ("mass_matrix", "bias", "gravity", "damping", "actuation", "xdot", "jaco
 NOTE_TERMS = ("mass_matrix", "bias", "gravity", "actuation", "xdot", "kinetic", "potential")
 DEFAULT_TOLERANCE = 1e-10
 STATES_PER_PARAMETER_SET = 10
-MAX_SAMPLES = 100_000
+MAX_SAMPLES = 20_000
+PROGRESS_S = 2.0  # s of wall time between progress lines
 
 
 @dataclass(frozen=True)
@@ -182,6 +185,7 @@ def compare_note(params: AcrobotParams, plant: _Plant, x, u) -> dict[str, float]
 def verify_equations(
     *, n_links: int = 2, samples: int = 200, seed: int = 0, tolerance: float = DEFAULT_TOLERANCE,
     params: AcrobotParams | None = None, urdf_text: str | None = None,
+    progress: Callable[[str], None] | None = None,
 ) -> VerifyReport:
     """Compare every term with the plant at ``samples`` random states.
 
@@ -190,7 +194,8 @@ def verify_equations(
     ``ceil(samples / 10)`` parameter sets of ``n_links`` links: the note's chain first, then
     random chains (:func:`random_params`), alternately point-mass ones (for which the note's
     equations are checked too, at 2 and 3 links) and general ones. States: q in [-pi, pi]
-    rad, v in [-5, 5] rad/s, u in [-10, 10] N*m.
+    rad, v in [-5, 5] rad/s, u in [-10, 10] N*m. ``progress`` (optional) hears how many are
+    done, every 2 s.
     """
     n_links = check_link_count(params.n_links if params is not None else n_links)
     if isinstance(samples, bool) or not isinstance(samples, int) or not 1 <= samples <= MAX_SAMPLES:
@@ -202,7 +207,7 @@ def verify_equations(
     note = dict.fromkeys(NOTE_TERMS, 0.0)
     noted = False
     sets = -(-samples // STATES_PER_PARAMETER_SET)
-    done = 0
+    done, last = 0, time.perf_counter()
     for k in range(sets):
         if params is not None:
             chain = params
@@ -223,6 +228,9 @@ def verify_equations(
                 for term, err in compare_note(chain, plant, x, u).items():
                     note[term] = max(note[term], err)
             done += 1
+        if progress is not None and time.perf_counter() - last >= PROGRESS_S:
+            last = time.perf_counter()
+            progress(f"verified {done} of {samples} states")
     return VerifyReport(n_links, samples, sets, seed, tolerance, worst, note if noted else None)
 
 
