@@ -455,7 +455,7 @@ def test_speed_and_angle_bounds_hold():
 @pytest.mark.parametrize(
     "kwargs, words",
     [
-        (dict(knots=2), "knots must be an integer >= 3"),
+        (dict(knots=2), "knots must be an integer from 3 to 401"),
         (dict(duration=0.0), "duration must be finite and > 0"),
         (dict(duration=-1.0), "duration must be finite and > 0"),
         (dict(duration=None, min_duration=5.0, max_duration=3.0), "exceeds max_duration"),
