@@ -4,7 +4,7 @@ This is what an expert might write instead of Drake's ``DirectCollocation``: the
 transcription (cubic Hermite states, first-order-hold inputs, collocation at interval
 midpoints, trapezoidal effort cost) as one CasADi ``SX`` graph, solved by IPOPT with an exact
 Hessian. Written for speed, as such a user would: the point-mass dynamics in closed form
-(absolute link angles, as :class:`drake_acrobot.transcription.PointMassModel` states them),
+(absolute link angles, as :class:`drake_acrobot.dynamics.ChainDynamics` states them),
 each knot's dynamics evaluated once and shared by its two segments (``Function.map``), the
 boundary states and torque limits as variable bounds. A second derivation, CasADi's own
 automatic differentiation of the Lagrangian (:func:`lagrangian_dynamics`), checks the closed

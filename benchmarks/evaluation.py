@@ -23,8 +23,9 @@ import numpy as np
 from pydrake.autodiffutils import InitializeAutoDiff
 
 from drake_acrobot import default_params
+from drake_acrobot.dircol import build as _build
 from drake_acrobot.plant import load_acrobot
-from drake_acrobot.swingup import SwingUpProblem, _build
+from drake_acrobot.swingup import SwingUpProblem
 from drake_acrobot.transcription import HermiteSimpson
 
 

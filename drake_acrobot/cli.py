@@ -258,16 +258,19 @@ def _tracking_options(args) -> tuple[float, float]:
 
 
 def cmd_swingup(args) -> int:
+    from dataclasses import replace
+
     from .export import swingup_summary
     from .pipeline import run_swingup
     from .results import OutputFolder
     from .solvers import resolve_solver
-    from .strategy import Strategy
+    from .strategy import QUICK, Strategy
 
     params = params_from_args(args)
     problem = problem_from_args(args, params)
     solver = resolve_solver(args.solver)
-    strategy = Strategy(mesh_tolerance=args.mesh_tolerance, workers=args.workers)
+    base = QUICK if args.quick else Strategy()
+    strategy = replace(base, mesh_tolerance=args.mesh_tolerance, workers=args.workers)
     extra_time, upright_tolerance = _tracking_options(args)
     folder = OutputFolder(args.out, force=args.force)
     progress(f"planning the {params.n_links}-link swing-up: {problem.knots} knots, "
@@ -384,6 +387,9 @@ def build_parser() -> argparse.ArgumentParser:
                         "a segment or two may miss by 0.1 rad or more)")
     p.add_argument("--workers", type=int,
                    help="processes for the multi-start (default: one per core)")
+    p.add_argument("--quick", action="store_true",
+                   help="fewer starts and no local search: a good plan sooner, not the best "
+                        "one (2-link default: about 2.7 s instead of 6 s)")
     p.add_argument("--no-animation", action="store_true",
                    help="skip animation.gif/.mp4 and meshcat.html")
     p.add_argument("--track", action="store_true",

@@ -44,8 +44,8 @@ def swingup_summary(plan, replay_reports: dict | None = None) -> dict:
         "status": plan.status,
         "success": plan.success,
         "cost": plan.cost,
-        "cost_units": "N^2 m^2 s: the transcription's objective, the trapezoid rule of the "
-                      "integral of u^T u dt (+ duration_weight * T for a free duration)",
+        "cost_units": "N^2 m^2 s: the objective, the integral of u^T u dt over the "
+                      "first-order-hold input (+ duration_weight * T for a free duration)",
         "effort": plan.effort if plan.success else None,
         "effort_units": "N^2 m^2 s: the exact integral of u^T u dt over the first-order-hold "
                         "input",
@@ -62,7 +62,9 @@ def swingup_summary(plan, replay_reports: dict | None = None) -> dict:
         "knot_integration_error_median": plan.knot_integration_error_median,
         "knot_tolerance": plan.knot_tolerance,
         "knots_meet_tolerance": plan.knots_meet_tolerance,
-        "stages": [vars(s) for s in plan.stages],
+        "notes": list(plan.notes),
+        "optima": list(plan.optima),
+        "stages": [s.to_dict() for s in plan.stages],
     }
     for label, report in (replay_reports or {}).items():
         key = label.replace(" ", "_")

@@ -18,6 +18,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
 from pydrake.solvers import (
     IpoptSolver,
     MathematicalProgram,
@@ -67,6 +68,11 @@ class SolveOutcome:
     status: str
     iterations: int | None
     evaluations: int
+    cost: float | None = None  # where it differs from the result's optimal cost
+
+    @property
+    def optimal_cost(self) -> float:
+        return float(self.result.get_optimal_cost()) if self.cost is None else self.cost
 
 
 # IPOPT from a point that is already optimal. Drake's IPOPT interface cannot pass the
@@ -195,11 +201,22 @@ def solve_program(
         logging.getLogger("drake").removeFilter(quiet)
     status = result.get_solution_result().name
     success = bool(result.is_success())
+    cost = None
     if (name == "snopt" and not success
-            and result.get_solver_details().info == SNOPT_CANNOT_IMPROVE
-            and prog.CheckSatisfied(prog.GetAllConstraints(), result.GetSolution(),
-                                    ACCEPT_TOLERANCE)):
-        success = True
-        status = (f"{status} (SNOPT INFO 41: current point cannot be improved; every "
-                  f"constraint holds to {ACCEPT_TOLERANCE:g}: accepted)")
-    return SolveOutcome(result, success, status, iterations, count[0])
+            and result.get_solver_details().info == SNOPT_CANNOT_IMPROVE):
+        constraints = prog.GetAllConstraints()
+        start = prog.initial_guess()
+        if prog.CheckSatisfied(constraints, result.GetSolution(), ACCEPT_TOLERANCE):
+            success = True
+            status = (f"{status} (SNOPT INFO 41: current point cannot be improved; every "
+                      f"constraint holds to {ACCEPT_TOLERANCE:g}: accepted)")
+        elif warm_start and np.all(np.isfinite(start)) and prog.CheckSatisfied(
+                constraints, start, ACCEPT_TOLERANCE):
+            # From an optimum SNOPT can stop at a point of its own that is slightly less
+            # feasible than the one it started from: keep the start, which is optimal already.
+            result.set_x_val(start)
+            cost = float(sum(prog.EvalBinding(b, start)[0] for b in prog.GetAllCosts()))
+            success = True
+            status = (f"{status} (SNOPT INFO 41 from a warm start: kept the start, where every "
+                      f"constraint holds to {ACCEPT_TOLERANCE:g})")
+    return SolveOutcome(result, success, status, iterations, count[0], cost)

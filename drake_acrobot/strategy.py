@@ -1,255 +1,300 @@
-"""How the swing-up is solved: multi-start paths in NumPy, on every core, then the plant.
+"""How the swing-up is solved: paths of declared stages from many starts, on any executor.
 
-The swing-up has many local optima, and Drake's solvers work from quasi-Newton Hessians,
-so from a straight-line guess they often end infeasible, wander, or land in optima whose
-costs differ several-fold. The strategy:
+The swing-up has many local optima (2-link, 4 s: accurate optima at 54.0, 66.9, 71.0, 75.5,
+163, 180, 200, 242 N^2 m^2 s), and Drake's solvers work from quasi-Newton Hessians, so from a
+single guess they often end infeasible or in an optimum several times too expensive. The
+strategy, every step of it data (:mod:`drake_acrobot.stages`):
 
-1. *paths*: ``seed_starts`` deterministic initial guesses (the straight line plus smooth
-   perturbations, :func:`seed_guesses`). Each start is solved on a coarse grid
-   (``seed_knots``, 11 by default) by IPOPT, which gets feasible from poor guesses more
-   often than SNOPT here; then, resampled, on ``2 * seed_knots - 1`` knots and so on up
-   to the requested knots, by the refiner (:meth:`Strategy.refiner_for`: SNOPT for 2 links,
-   IPOPT for 3). All of these run on :mod:`drake_acrobot.transcription`, Drake's
-   ``DirectCollocation`` transcription in NumPy. The starts advance together, one grid at a
-   time, spread over the machine's cores (forked worker processes; a seed that succeeded is
-   refined before the next seed starts, and a worker with no stage needed yet runs the
-   likeliest next one early); after a refinement, starts costing over
-   ``PRUNE_RATIO`` times the cheapest wait, and go on only if the others all fail.
-2. *mesh* (``mesh_tolerance``, on by default): the cheapest start that reached the
-   requested grid has its knots moved (same number) and is re-solved, by IPOPT, until
-   every segment integrated on its own lands within the tolerance of the next knot; on a
-   uniform grid the minimum-effort plans under-resolve the fast elbow flip. This runs in a
-   worker as soon as that start is complete (``run_paths``' ``polish``).
-3. *final*: that start is solved once more by the chosen solver, now by
-   ``DirectCollocation`` on the URDF plant, from its (already optimal) knots; if that
-   fails, the next cheapest start goes through 2 and 3. If no start got there,
-   ``retry_starts`` further starts are tried first, with a longer seed budget (and the
-   first round's starts whose seed was cut short by the cap, again).
+1. *search*: every :class:`Start` (the straight line and smooth perturbations of it, some
+   turning the elbow a revolution out and back) runs the path
+   ``Seed(11 knots, IPOPT) -> Refine(21) -> ... -> Refine(the problem's knots)`` (refinements
+   by SNOPT for 2 links, IPOPT for more: :meth:`Strategy.refiner_for`), each solve on
+   :mod:`drake_acrobot.transcription` warm-started from the last. Starts are independent
+   tasks for an executor: a process pool by default, any ``concurrent.futures.Executor`` the
+   caller passes (a Dask client's runs them on a cluster). If none completes, more starts run,
+   with a longer seed budget.
+2. *local search*: the cheapest distinct optima are retimed (:class:`Warp`: the same swings,
+   earlier or later) and re-solved on the problem's grid, for a few rounds while that finds
+   cheaper ones: optima of this problem differ largely in the timing of the same motion, and
+   a retimed optimum often falls into a cheaper basin that no start reaches.
+3. *polish*: the cheapest few optima have their knots moved until each segment obeys the
+   dynamics (:class:`Mesh`), which also makes their costs comparable (a uniform grid
+   under-resolves the fast elbow flips and so under-reports some optima's cost); the cheapest
+   polished one is solved once more by ``DirectCollocation`` on the plant (:class:`Final`),
+   falling back to the next if that fails.
 
-No start is dropped on its seed's cost, because the coarse grid's cost predicts the
-fine grid's poorly (measured: the cheapest 11-knot seed is rarely the cheapest at 41
-knots, and many coarse solutions do not survive refinement); from the first refinement
-on, the costs predict well enough to hold back the clearly dear starts. The guess never
-depends on the chosen solver, so all solvers end in the same local optimum; and the
-answer never depends on the number of workers, only on the starts.
+Which optimum a plan ends in depends on the starts and the stages alone: not on the executor,
+the number of workers, or the order in which tasks finish (ties go to the earlier start).
 """
 
 from __future__ import annotations
 
+import contextlib
 import math
 import multiprocessing
 import os
-import queue
 import signal
 import sys
 import threading
 import time
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field, replace
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import Executor, Future, ProcessPoolExecutor, as_completed
+from dataclasses import dataclass, replace
 
 import numpy as np
 from pydrake.trajectories import PiecewisePolynomial
 
+from .accuracy import equidistribute, knot_integration_errors, objective
 from .errors import ProblemError
 from .params import DEFAULT_MESH_TOLERANCE
 from .solvers import solve_program
+from .stages import Final, Mesh, Refine, Seed, StageReport, Start, Warp
 from .transcription import HermiteSimpson, hermite_trajectories
 
+__all__ = ["DEFAULT_STRATEGY", "PLAIN", "Strategy", "equidistribute", "knot_schedule",
+           "run_path", "seed_guesses", "usable_workers", "worker_pool"]
 
-@dataclass(frozen=True)
-class StageReport:
-    """One solver call: stage ("seed", "refine", "mesh", "final" or "plain"), start index, grid,
-    solver, model ("numpy": :mod:`drake_acrobot.transcription`; "plant":
-    ``DirectCollocation`` on the URDF plant), outcome, cost, wall time (s), IPOPT
-    iterations (None for other solvers) and function evaluations."""
+REFINERS = ("snopt", "ipopt", "nlopt")
+MAX_WORKERS = 64
+RETRY_SEED_FACTOR = 2.5
+"""The retry round's seed cap, in multiples of the first round's."""
+RANK_RATIO = 2.0
+"""Optima of a round costing up to this times its cheapest, on the uniform grid, are ranked
+by the mesh (measured, 2-link, 4 s: the optimum that is cheapest once its knots obey the
+dynamics cost up to 1.73 times the cheapest on the uniform grid)."""
+MESH_WARM_START = False
+MESH_SOLVER = "ipopt"
+CONTINUATION_ITERATIONS = 50
+"""Cap on a continuation step's refinement: from an optimum of the nearby problem it converges
+in a few iterations or not at all (measured, 2-link: paths whose unlimited optimum needs far
+more than the limit ran into any cap, 0.5 s each at 100)."""
+LOCAL_GAIN = 0.01
+"""Local search goes on to another round only if the last one made the cheapest optimum this
+much cheaper (relative)."""
+SAME_OPTIMUM = 1e-6
+"""Relative cost difference below which two paths count as one optimum."""
 
-    stage: str
-    start: int | None
-    knots: int
-    solver: str
-    model: str
-    success: bool
-    status: str
-    cost: float
-    solve_time_s: float
-    iterations: int | None
-    evaluations: int
-
-    @classmethod
-    def of(cls, stage: str, start: int | None, knots: int, solver: str, model: str, out,
-           wall_s: float, *, finite: bool = True, note: str = "") -> StageReport:
-        """The report of one ``solve_program`` outcome: a non-finite solution is a failure
-        and says so; ``note`` is appended to the solver's status."""
-        status = out.status if finite else f"{out.status} (non-finite solution)"
-        return cls(stage, start, knots, solver, model, out.success and finite, status + note,
-                   float(out.result.get_optimal_cost()), wall_s, out.iterations,
-                   out.evaluations)
-
-    def describe(self) -> str:
-        start = "" if self.start is None else f"start {self.start + 1}, "
-        return (f"{self.stage}: {start}{self.knots} knots, {self.solver} on the {self.model}: "
-                f"{self.status}, cost {self.cost:.4g}, {self.solve_time_s:.2f} s")
+DEFAULT_WARPS = ((-0.6, 1), (-0.3, 1), (0.3, 1), (0.6, 1), (-0.3, 2), (0.3, 2))
+"""The retimings of :class:`Warp` tried from each optimum in local search (amount, waves)."""
 
 
 @dataclass(frozen=True)
 class Strategy:
-    """How to solve (see the module docstring).
+    """How to solve (see the module docstring); every default is measured in
+    ``docs/benchmarks.md``.
 
     Attributes:
-        seed_knots: the coarse grid of the first stage of every start.
-        seed_starts: number of starts (initial guesses).
-        seed: random seed of the perturbed guesses.
-        seed_max_iterations: IPOPT's cap per seed; None: see :meth:`seed_iterations_for`.
+        seed_knots: the coarse grid of every start's :class:`Seed`.
+        seed_starts: starts in the first round; start ``j`` perturbs the straight line by
+            perturbation ``j`` (0: none) and turns the elbow ``windings[j % len(windings)]``
+            revolutions out and back.
+        windings: see ``seed_starts``.
+        seed: random seed of the perturbations.
+        seed_max_iterations: IPOPT's cap per seed; None: :meth:`seed_iterations_for`.
         seed_tolerance: constraint tolerance of the seeds.
-        refine_max_iterations: cap per refinement (SNOPT major or IPOPT iterations) up to 41 knots;
-            finer grids get proportionally more (:meth:`refine_iterations_for`).
-        max_iterations: cap of the final solve.
-        tolerance: constraint tolerance of refinements and the final solve.
-        use_seed: False: no strategy, one solve from the straight line (see ``PLAIN``).
+        refine_max_iterations: cap per refinement up to 41 knots; finer grids get
+            proportionally more (:meth:`refine_iterations_for`).
+        max_iterations: cap of the final solve on the plant.
+        tolerance: constraint tolerance of refinements, mesh moves and the final solve.
+        refiner: the refinements' solver; None: :meth:`refiner_for`.
+        path: the search stages of every start, declared (e.g. ``(Seed(11), Refine(21),
+            Refine(41))``); None: ``Seed(seed_knots)`` then a :class:`Refine` per grid of
+            :func:`knot_schedule` up to the problem's knots.
+        retry_starts: if no start completes, this many further starts, and the first round's
+            starts whose seed IPOPT's cap ended, run with ``RETRY_SEED_FACTOR`` times the cap.
+        local_rounds, local_optima, warps: local search: up to ``local_rounds`` rounds, each
+            retiming the ``local_optima`` cheapest optima not retimed yet by every ``warps``
+            entry (amount, waves); a round that finds nothing ``LOCAL_GAIN`` cheaper ends it
+            (0: no local search).
+        continuation: the effort limits' scales the path goes through (None: no limit): the
+            grids are solved at the first, then the problem's grid at each of the rest; the
+            last is 1.0, the chain's own limits.
+        mesh_tolerance, rank_mesh_rounds, mesh_rounds: the :class:`Mesh` stages (rad and
+            rad/s): every path ends with ``rank_mesh_rounds`` moves of its knots, enough for
+            optima to compare by what their knots are worth (a uniform grid under-resolves
+            the fast elbow flips, and some optima's uniform costs are 1.6 times their true
+            ones); the chosen optimum then gets up to ``mesh_rounds`` before the final solve.
+            None: uniform knots only (faster, but a segment or two may miss by a tenth of a
+            radian or more, and optima compare by costs their knots do not earn).
+        rank_candidates: at most this many optima of a round, those within ``RANK_RATIO``
+            of its cheapest on the uniform grid, go through the ranking mesh.
+        polish_candidates: how many of the cheapest optima may get the full mesh, in turn,
+            until one's knots meet the tolerance (a coarse grid lets some optima look cheap by
+            what it does not resolve).
+        workers: processes; None: one per available core; 1: all in this process.
+        use_seed: False: no strategy, one solve from the straight line (``PLAIN``).
         quadratic_cost: fixed duration: the plant's effort cost as plain quadratics.
-        workers: processes for the starts; None: one per available core (at most
-            ``seed_starts``); 1: all in this process. Results do not depend on it.
-        mesh_tolerance: rad and rad/s (default ``DEFAULT_MESH_TOLERANCE``): after the
-            uniform grid, move the knots (same number) until every segment, integrated
-            independently from its first knot, lands within this of the next knot
-            (:func:`equidistribute`; each move re-solved by IPOPT where available). None:
-            the uniform grid only (faster, but where the elbow whips round a segment or two
-            may miss by a tenth of a radian or more).
-        mesh_rounds: cap on those re-solves.
-        refiner: the solver of the refinements ("snopt", "ipopt" or "nlopt"); None: see
-            :meth:`refiner_for`.
-        retry_starts: if no start reaches the requested grid, this many further starts
-            are tried before the plan is reported failed (0: none); they, and the first
-            round's starts whose seed IPOPT's cap ended, get ``RETRY_SEED_FACTOR`` times
-            the seed cap (bounded angles or speeds, for one, make seeds slower).
     """
 
     seed_knots: int = 11
-    seed_starts: int = 6
+    seed_starts: int = 10
+    windings: tuple[int, ...] = (0, 1)
     seed: int = 0
     seed_max_iterations: int | None = None
     seed_tolerance: float = 1e-6
     refine_max_iterations: int = 100
     max_iterations: int = 1000
     tolerance: float = 1e-8
-    use_seed: bool = True
-    quadratic_cost: bool = True
-    workers: int | None = None
+    refiner: str | None = None
+    continuation: tuple[float | None, ...] = (None, 1.0)
+    path: tuple | None = None
+    retry_starts: int = 10
+    local_rounds: int = 2
+    local_optima: int = 2
+    warps: tuple[tuple[float, int], ...] = DEFAULT_WARPS
     mesh_tolerance: float | None = DEFAULT_MESH_TOLERANCE
     mesh_rounds: int = 8
-    refiner: str | None = None
-    retry_starts: int = 12
+    rank_mesh_rounds: int = 2
+    rank_candidates: int = 4
+    polish_candidates: int = 3
+    workers: int | None = None
+    use_seed: bool = True
+    quadratic_cost: bool = True
 
     def __post_init__(self) -> None:
-        for name in ("seed_knots", "seed_starts", "refine_max_iterations", "max_iterations"):
+        counts = {"seed_knots": 3, "seed_starts": 1, "refine_max_iterations": 1,
+                  "max_iterations": 1, "mesh_rounds": 1, "rank_mesh_rounds": 1,
+                  "rank_candidates": 1, "polish_candidates": 1}
+        for name, least in counts.items():
             value = getattr(self, name)
-            if not isinstance(value, int) or value < (3 if name == "seed_knots" else 1):
-                raise ProblemError(f"Strategy.{name} must be a positive integer"
-                                   f"{' >= 3' if name == 'seed_knots' else ''}, got {value!r}")
-        if self.mesh_tolerance is not None and not (isinstance(self.mesh_tolerance, int | float)
-                                                    and math.isfinite(self.mesh_tolerance)
-                                                    and self.mesh_tolerance > 0):
+            if isinstance(value, bool) or not isinstance(value, int) or value < least:
+                raise ProblemError(f"Strategy.{name} must be an integer >= {least}, "
+                                   f"got {value!r}")
+        for name in ("retry_starts", "local_rounds", "local_optima"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+                raise ProblemError(f"Strategy.{name} must be an integer >= 0, got {value!r}")
+        if self.mesh_tolerance is not None and not (
+                isinstance(self.mesh_tolerance, int | float)
+                and math.isfinite(self.mesh_tolerance) and self.mesh_tolerance > 0):
             raise ProblemError(f"Strategy.mesh_tolerance must be None or finite and > 0, "
                                f"got {self.mesh_tolerance!r}")
         if self.refiner is not None and self.refiner not in REFINERS:
             raise ProblemError(f"Strategy.refiner must be None or one of {', '.join(REFINERS)}, "
                                f"got {self.refiner!r}")
-        if not isinstance(self.retry_starts, int) or self.retry_starts < 0:
-            raise ProblemError(f"Strategy.retry_starts must be an integer >= 0, "
-                               f"got {self.retry_starts!r}")
-        if not isinstance(self.mesh_rounds, int) or self.mesh_rounds < 1:
-            raise ProblemError(f"Strategy.mesh_rounds must be an integer >= 1, "
-                               f"got {self.mesh_rounds!r}")
-        if self.workers is not None and (not isinstance(self.workers, int)
+        if self.workers is not None and (isinstance(self.workers, bool)
+                                         or not isinstance(self.workers, int)
                                          or not 1 <= self.workers <= MAX_WORKERS):
             raise ProblemError(f"Strategy.workers must be None or an integer from 1 to "
                                f"{MAX_WORKERS}, got {self.workers!r}")
+        if not self.windings or not all(isinstance(w, int) for w in self.windings):
+            raise ProblemError(f"Strategy.windings must be integers, got {self.windings!r}")
+        if not self.continuation or self.continuation[-1] != 1.0 or not all(
+                c is None or (isinstance(c, int | float) and c >= 1) for c in self.continuation):
+            raise ProblemError("Strategy.continuation must be effort scales (None: unlimited, "
+                               f"else >= 1) ending with 1.0, got {self.continuation!r}")
+        if self.path is not None and (not self.path or not isinstance(self.path[0], Seed) or not
+                                      all(isinstance(s, Refine | Mesh) for s in self.path[1:])):
+            raise ProblemError("Strategy.path must be a Seed followed by Refine and Mesh stages")
 
+    # ------------------------------------------------------------------ rules
     def seed_iterations_for(self, problem) -> int:
-        """IPOPT's cap per seed of ``problem``. Measured on the default problems (24 starts):
-        2-link seeds that go on to reach 41 knots converge in at most 36 iterations (slower
-        ones, up to 146, rarely survive refinement; 40 rather than 60 saves a quarter of the
-        work at 21, 41 and 81 knots with the same paths completing), 3-link ones in up to
-        87. Angle or speed bounds slow seeds down (2-link, |q2| <= 2.5, 49-56): 60 then."""
+        """IPOPT's cap per seed of ``problem`` (see docs/benchmarks.md for the measurements):
+        150 for 2 links, 200 for more."""
         if self.seed_max_iterations is not None:
             return self.seed_max_iterations
-        if problem.params.n_links > 2:
-            return 100
-        bounded = problem.angle_bound is not None or problem.speed_bound is not None
-        return 60 if bounded else 40
+        return 150 if problem.params.n_links <= 2 else 200
 
     def refiner_for(self, problem, available: Sequence[str], fallback: str) -> str:
-        """The refinements' solver: ``refiner`` if set, else SNOPT for 2 links and IPOPT for
-        more (``fallback``, the final solve's solver, where that one is not ``available``).
-
-        Measured with every start carried to the requested grid (6 starts, default and five
-        random acrobots, masses 0.5-1 kg, lengths 0.5-1 m): on 3 links (81 knots) IPOPT's
-        refinements took less time for 6 of 6 acrobots (in all 5.9 s against SNOPT's 10.6 s
-        for the default one) and ended cheaper for 5 of 6 (default: 89.3 against 147.2), with
-        more starts getting through; on 2 links (41 knots) SNOPT's paths end in the cheaper
-        optimum for the default acrobot (76.5 against IPOPT's 208.3), IPOPT's for 2 of 5 others.
-        """
-        wanted = self.refiner or ("snopt" if problem.params.n_links <= 2 else "ipopt")
+        """The refinements' solver: ``refiner`` if set, else IPOPT (``fallback``, the final
+        solve's solver, where IPOPT is not ``available``). Measured (2 links, 4 s, 48 starts):
+        IPOPT's refinements complete 15 paths where SNOPT's complete 9, in the same time."""
+        wanted = self.refiner or "ipopt"
         return wanted if wanted in available else fallback
-
-    def for_retry(self, problem) -> Strategy:
-        """This strategy with the retry round's longer seed budget."""
-        return replace(self, seed_max_iterations=math.ceil(
-            RETRY_SEED_FACTOR * self.seed_iterations_for(problem)))
 
     def refine_iterations_for(self, knots: int) -> int:
         """The refinement cap on a grid of ``knots``: ``refine_max_iterations`` up to 41
-        knots, scaled with the number of segments beyond (measured: the default 2-link
-        problem needs about 180 evaluations to converge at 81 knots, 30-160 at 21-41)."""
-        return max(self.refine_max_iterations, round(self.refine_max_iterations * (knots - 1) / 40))
+        knots, scaled with the number of segments beyond."""
+        return max(self.refine_max_iterations,
+                   round(self.refine_max_iterations * (knots - 1) / 40))
+
+    def search_path(self, problem) -> tuple:
+        """The declared stages of every start: ``path``, or the default chain: a Seed and a
+        Refine per grid of :func:`knot_schedule`, at the effort limits' first continuation
+        scale, then a Refine on the problem's grid at each further scale (skipped for a chain
+        without limits), then the Mesh (unless ``mesh_tolerance`` is None)."""
+        if self.path is not None:
+            return self.path
+        schedule = knot_schedule(self.seed_knots, problem.knots)
+        scales = list(self.continuation) if problem.params.limited else [1.0]
+        first = scales[0]
+        stages = [Seed(schedule[0], "ipopt", None, self.seed_tolerance, first),
+                  *(Refine(k, None, None, self.tolerance, first) for k in schedule[1:])]
+        stages += [Refine(problem.knots, None, CONTINUATION_ITERATIONS, self.tolerance, scale)
+                   for scale in scales[1:]]
+        if len(stages) == 1:
+            stages.append(Refine(problem.knots, None, None, self.tolerance, 1.0))
+        return tuple(stages)
+
+    def rank_path(self) -> tuple:
+        """What a promising optimum goes through before optima are compared: the ranking mesh
+        (``rank_mesh_rounds`` moves); ``()`` where ``mesh_tolerance`` is None."""
+        return self.mesh_path(self.rank_mesh_rounds)
+
+    def mesh_path(self, rounds: int) -> tuple:
+        """``(Mesh of up to rounds moves,)``, or ``()`` where ``mesh_tolerance`` is None."""
+        if self.mesh_tolerance is None:
+            return ()
+        return (Mesh(self.mesh_tolerance, rounds, MESH_SOLVER),)
+
+    def polish_path(self) -> tuple:
+        """The chosen optimum's stages: the full mesh, then ``DirectCollocation`` on the
+        plant."""
+        return self.mesh_path(self.mesh_rounds) + (Final(None, self.max_iterations,
+                                                         self.tolerance),)
+
+    def starts(self, problem, first: int, count: int) -> list[Start]:
+        """Starts ``first .. first + count - 1``; for a free duration their durations spread
+        over its interval (the longest first: minimum effort usually wants it)."""
+        out = []
+        for j in range(first, first + count):
+            duration = None
+            if problem.duration is None:
+                spread = (problem.max_duration, 0.5 * (problem.min_duration
+                                                       + problem.max_duration))
+                duration = spread[(j // len(self.windings)) % len(spread)]
+            out.append(Start(j, self.windings[j % len(self.windings)], duration))
+        return out
+
+    def describe(self, problem) -> str:
+        """The strategy as the data it is, for the log."""
+        def names(stages):
+            return " -> ".join(_stage_name(s) for s in stages) or "nothing"
+
+        return (f"{self.seed_starts} starts x [{names(self.search_path(problem))}]; the "
+                f"promising (up to {self.rank_candidates}, within {RANK_RATIO:g} x the "
+                f"cheapest) x [{names(self.rank_path())}]; local search {self.local_rounds} "
+                f"round(s) x {self.local_optima} optima x {len(self.warps)} retimings x "
+                f"[{names(self.local_path(problem))}], ranked alike; the cheapest -> "
+                f"[{names(self.polish_path())}]")
+
+    def local_path(self, problem) -> tuple:
+        """The stages of a retimed optimum: a Refine on the problem's grid."""
+        return (Refine(problem.knots, None, None, self.tolerance, 1.0),)
 
 
-REFINERS = ("snopt", "ipopt", "nlopt")
-MAX_WORKERS = 64
+def _stage_name(stage) -> str:
+    if isinstance(stage, Seed | Refine):
+        scale = stage.effort_scale
+        limit = ", no limit" if scale is None else "" if scale == 1.0 else f", limit x{scale:g}"
+        return f"{type(stage).__name__}({stage.knots or 'all'}{limit})"
+    if isinstance(stage, Mesh):
+        return f"Mesh({stage.tolerance:g}, {stage.rounds} moves)"
+    return "Final(plant)"
 
-PRUNE_RATIO = 1.5
-"""Paths costing more than this times the cheapest after a refinement wait (see
-:func:`run_paths`). Measured (2-link, 24 starts): from 21 to 41 knots a path's cost changed
-by a factor 0.82-1.18, so one 1.5 times dearer at 21 knots has not overtaken."""
-
-RETRY_SEED_FACTOR = 2.5
-"""The retry round's seed cap, in multiples of the first round's."""
 
 DEFAULT_STRATEGY = Strategy()
 """The package's strategy with its default settings."""
+
+QUICK = Strategy(seed_starts=6, local_rounds=0, rank_candidates=2, polish_candidates=1)
+"""Fewer starts, no local search: a good plan sooner, not the best one (``--quick``)."""
 
 PLAIN = Strategy(use_seed=False, quadratic_cost=False, mesh_tolerance=None)
 """No strategy: stock ``DirectCollocation`` (its own ``AddRunningCost``), one solve at the
 requested knots from the straight-line guess."""
 
 
-def seed_guesses(problem, knots: int, starts: int, seed: int = 0) -> list[PiecewisePolynomial]:
-    """Deterministic initial state trajectories: the straight line, then smooth perturbations.
-
-    Guess j > 0 adds ``sum_k a_jik sin(k pi s)``, k = 1..3, s = t/T, to each angle
-    (weights a ~ N(0, 1), seeded); speeds are the guess's time derivative.
-    """
-    n = problem.params.n_links
-    T = problem.nominal_duration
-    t = np.linspace(0.0, T, knots)
-    s = t / T
-    rng = np.random.default_rng(seed)
-    base = np.outer(problem.x_start, 1 - s) + np.outer(problem.x_goal, s)
-    guesses = []
-    for j in range(starts):
-        q = base[:n].copy()
-        qd = np.tile((problem.x_goal[:n] - problem.x_start[:n])[:, None] / T, (1, knots))
-        if j > 0:
-            for k in (1, 2, 3):
-                a = rng.normal(0.0, 1.0, n)
-                q += np.outer(a, np.sin(k * np.pi * s))
-                qd += np.outer(a, k * np.pi / T * np.cos(k * np.pi * s))
-        qdd = np.gradient(qd, t, axis=1)
-        guesses.append(PiecewisePolynomial.CubicHermite(t, np.vstack([q, qd]),
-                                                        np.vstack([qd, qdd])))
-    return guesses
-
-
+# ---------------------------------------------------------------------------- guesses
 def knot_schedule(seed_knots: int, knots: int) -> list[int]:
     """seed, 2*seed-1, ... while below knots, then knots (knots alone if <= seed)."""
     if knots <= seed_knots:
@@ -261,314 +306,431 @@ def knot_schedule(seed_knots: int, knots: int) -> list[int]:
     return stages + [knots]
 
 
-def equidistribute(t: np.ndarray, errors: np.ndarray, floor: float = 0.05) -> np.ndarray:
-    """New knot times (same count and ends) that share the segment errors out evenly.
+def initial_guess(problem, start: Start, knots: int, seed: int = 0) -> PiecewisePolynomial:
+    """The state trajectory of ``start`` (cubic Hermite through ``knots`` samples).
 
-    Hermite-Simpson's error over a segment of length h grows like ``C h^5``; with ``C``
-    estimated per segment from ``errors`` (:func:`~drake_acrobot.swingup.knot_integration_errors`),
-    the knot density ``C^(1/5)`` (floored at ``floor`` times its peak, so no stretch
-    empties) is integrated and inverted at equal steps.
+    The straight line from hanging to upright; for ``start.index`` j > 0, plus
+    ``sum_k a_jik sin(k pi s)``, k = 1..3, s = t/T, on each angle (weights ``a ~ N(0, 1)``,
+    drawn in start order from ``seed``, so start j's guess never depends on how many starts
+    run); plus ``2 pi winding sin(pi s)`` on the first elbow. Speeds are the time derivative.
     """
-    h = np.diff(t)
-    density = np.maximum(np.asarray(errors, dtype=float), 1e-300) ** 0.2 / h
-    density = np.maximum(density, floor * density.max())
-    mass = np.concatenate([[0.0], np.cumsum(density * h)])
-    new = np.interp(np.linspace(0.0, mass[-1], len(t)), mass, t)
-    new[0], new[-1] = t[0], t[-1]
-    return new
+    n = problem.params.n_links
+    T = start.duration or problem.nominal_duration
+    t = np.linspace(0.0, T, knots)
+    s = t / T
+    q = np.outer(problem.x_start[:n], 1 - s) + np.outer(problem.x_goal[:n], s)
+    qd = np.tile((problem.x_goal[:n] - problem.x_start[:n])[:, None] / T, (1, knots))
+    if start.index > 0:
+        rng = np.random.default_rng(seed)
+        weights = rng.normal(0.0, 1.0, (start.index, 3, n))[-1]  # start j's own draw
+        for k, a in zip((1, 2, 3), weights, strict=True):
+            q += np.outer(a, np.sin(k * np.pi * s))
+            qd += np.outer(a, k * np.pi / T * np.cos(k * np.pi * s))
+    if start.winding and n > 1:
+        q[1] += 2 * np.pi * start.winding * np.sin(np.pi * s)
+        qd[1] += 2 * np.pi * start.winding * np.pi / T * np.cos(np.pi * s)
+    qdd = np.gradient(qd, t, axis=1)
+    return PiecewisePolynomial.CubicHermite(t, np.vstack([q, qd]), np.vstack([qd, qdd]))
 
 
-@dataclass(frozen=True)
-class Path:
-    """One start carried as far as it got: its stages and the last stage's knots
-    ``(t (K,), x (K, nx), u (K, nu))``; ``complete`` if it reached the requested grid;
-    ``polished``: what :func:`run_paths`' ``polish`` made of those knots, where it ran."""
-
-    start: int
-    stages: tuple[StageReport, ...]
-    samples: tuple[np.ndarray, np.ndarray, np.ndarray] | None
-    complete: bool
-    polished: tuple | None = None
-
-    @property
-    def cost(self) -> float:
-        return self.stages[-1].cost if self.complete else math.inf
+def seed_guesses(problem, knots: int, starts: int, seed: int = 0) -> list[PiecewisePolynomial]:
+    """The guesses of starts ``0 .. starts - 1`` without elbow turns (the straight line first)."""
+    return [initial_guess(problem, Start(j), knots, seed) for j in range(starts)]
 
 
-def run_stage(problem, strategy: Strategy, start: int, knots: int, samples, seeder: str,
-              refiner: str) -> tuple[StageReport, tuple[np.ndarray, np.ndarray, np.ndarray]]:
-    """One stage of start ``start`` on ``knots`` knots: its seed (``samples`` None: from
-    :func:`seed_guesses`, by ``seeder``) or a refinement from the previous stage's knots
-    ``samples`` (by ``refiner``). Returns the stage's report and knots."""
-    seeding = samples is None
-    program = HermiteSimpson(problem, knots)
-    if seeding:
-        x_guess = seed_guesses(problem, knots, start + 1, strategy.seed)[start]
-        program.set_initial_trajectory(x_guess, None)
+def warped_guess(params, samples, warp: Warp):
+    """``samples`` (t, x, u) retimed by ``warp``: (x trajectory, u trajectory) on their knots."""
+    t, x, u = samples
+    x_traj, u_traj = hermite_trajectories(params, t, x, u)
+    tau, rate = warp.apply(t)
+    n = params.n_links
+    xs = np.array([x_traj.value(ti).ravel() for ti in tau])
+    xs[:, n:] *= rate[:, None]
+    us = np.array([u_traj.value(ti).ravel() for ti in tau])
+    return hermite_trajectories(params, t, xs, us)
+
+
+# ---------------------------------------------------------------------------- one path
+def run_path(problem, begin, stages: Sequence, strategy: Strategy, refiner: str,
+             solver: str | None = None) -> tuple[StageReport, ...]:
+    """Run ``stages`` in order, each from the knots the one before ended on, and stop at the
+    first that fails. ``begin`` is a :class:`Start` (for a :class:`Seed`), or a
+    ``(samples, Warp or None, label)`` triple to go on from (``label``: whose knots they
+    are). Returns every solver call's report; the knots are the last one's ``samples``. A pure
+    function of its arguments, so that any executor may run it."""
+    reports: list[StageReport] = []
+    if isinstance(begin, Start):
+        samples, warp, label = None, None, begin.label
     else:
-        program.set_initial_trajectory(*hermite_trajectories(problem.params, *samples))
-    solver = seeder if seeding else refiner
+        samples, warp, label = begin
+        label = warp.label if warp is not None else label
+    for stage in stages:
+        if isinstance(stage, Seed):
+            new = [_seed(problem, begin, stage, strategy, label)]
+        elif isinstance(stage, Refine):
+            new = [_refine(problem, samples, warp, stage, strategy, refiner, label)]
+            warp = None
+        elif isinstance(stage, Mesh):
+            new = _mesh(problem, samples, stage, strategy, label)
+        elif isinstance(stage, Final):
+            new = [_final(problem, samples, stage, strategy, solver, label)]
+        else:
+            raise ProblemError(f"unknown stage {stage!r}")
+        reports.extend(new)
+        if not new[-1].success:
+            break
+        samples = new[-1].samples
+    return tuple(reports)
+
+
+def _solve(problem, knots, guess, solver, max_iterations, tolerance, stage, label,
+           times=None, warm_start=False):
+    program = HermiteSimpson(problem, knots, times=times)
+    program.set_initial_trajectory(*guess)
     begin = time.perf_counter()
-    out = solve_program(
-        program.prog, solver,
-        max_iterations=(strategy.seed_iterations_for(problem) if seeding
-                        else strategy.refine_iterations_for(knots)),
-        tolerance=strategy.seed_tolerance if seeding else strategy.tolerance,
-    )
-    report = StageReport.of(
-        "seed" if seeding else "refine", start, knots, solver, "numpy", out,
-        time.perf_counter() - begin, finite=bool(np.all(np.isfinite(out.result.GetSolution()))))
-    return report, program.samples(out.result)
+    out = solve_program(program.prog, solver, max_iterations=max_iterations, tolerance=tolerance,
+                        warm_start=warm_start)
+    samples = program.samples(out.result)
+    return StageReport.of(stage, label, knots, solver, "numpy", out, time.perf_counter() - begin,
+                          samples=samples)
 
 
-def _run_stage_job(args):
-    return run_stage(*args)
+def with_effort_scale(problem, scale: float | None):
+    """``problem`` with its chain's effort limits times ``scale`` (None: unlimited)."""
+    params = problem.params
+    if scale == 1.0 or not params.limited:
+        return problem
+    limits = None if scale is None else tuple(None if x is None else x * scale
+                                              for x in params.torque_limit)
+    return replace(problem, params=replace(params, torque_limit=limits))
 
 
-_OUTBOX = None  # in a worker process: the queue its polish progress lines go to
+def _seed(problem, start: Start, stage: Seed, strategy: Strategy, label):
+    if not isinstance(start, Start):
+        raise ProblemError("a Seed stage needs a Start to solve from")
+    guess = initial_guess(problem, start, stage.knots, strategy.seed)
+    cap = stage.max_iterations or strategy.seed_iterations_for(problem)
+    return _solve(with_effort_scale(problem, stage.effort_scale), stage.knots, (guess, None),
+                  stage.solver, cap, stage.tolerance, "seed", label)
 
 
-def _set_outbox(outbox) -> None:
-    """A worker's initializer: its progress queue, and the default SIGTERM (so that stopping
-    the pool stops it, whatever handler the parent had) and no SIGINT (Ctrl-C reaches the
-    parent, which stops the pool)."""
-    global _OUTBOX
-    _OUTBOX = outbox
+def _refine(problem, samples, warp, stage: Refine, strategy: Strategy, refiner, label):
+    problem = with_effort_scale(problem, stage.effort_scale)
+    knots = stage.knots or problem.knots
+    if warp is not None:
+        guess = warped_guess(problem.params, samples, warp)
+    else:
+        guess = hermite_trajectories(problem.params, *samples)
+    cap = stage.max_iterations or strategy.refine_iterations_for(knots)
+    return _solve(problem, knots, guess, stage.solver or refiner, cap, stage.tolerance,
+                  "refine", label)
+
+
+def _mesh(problem, samples, stage: Mesh, strategy: Strategy, label):
+    """Move the knots until every segment integrates to within ``stage.tolerance`` of the
+    next knot, or ``stage.rounds`` moves are spent; a move whose re-solve fails is retried
+    half as far, and if that fails too the rounds end. The mesh with the smallest worst
+    segment error is kept; a free duration is held at its optimum while the knots move.
+
+    Returns the moves' reports and, last, the stage's own: its status says what was kept, its
+    cost is the kept knots' objective, its ``samples`` are the kept knots (those it
+    started from if no move did better, on their uniform grid)."""
+    p = problem.params
+    current = samples
+    errors = knot_integration_errors(p, *current)
+    best = (float(np.max(errors)), current, None)
+    fixed = problem
+    if problem.duration is None:
+        fixed = replace(problem, duration=float(current[0][-1]), min_duration=None,
+                        max_duration=None)
+    reports = []
+    for _ in range(stage.rounds):
+        if np.max(errors) <= stage.tolerance:
+            break
+        t = current[0]
+        moved = equidistribute(t, errors)
+        report, candidate, candidate_errors = _mesh_move(fixed, strategy, stage, current, moved,
+                                                         label)
+        reports.append(report)
+        if not report.success:  # once more, half as far
+            report, candidate, candidate_errors = _mesh_move(
+                fixed, strategy, stage, current, 0.5 * (t + moved), label)
+            reports.append(report)
+            if not report.success:
+                break
+        current, errors = candidate, candidate_errors
+        if np.max(errors) < best[0]:
+            best = (float(np.max(errors)), current, report)
+    worst, kept, _ = best
+    summary = StageReport(
+        "mesh", label, len(kept[0]), stage.solver, "numpy", True,
+        f"kept the knots of worst segment error {worst:.3g} after {len(reports)} move(s)"
+        f"{'' if worst <= stage.tolerance else f' (over the tolerance {stage.tolerance:g})'}",
+        objective(problem, kept[0], kept[2]), sum(r.solve_time_s for r in reports), None,
+        sum(r.evaluations for r in reports), kept)
+    return reports + [summary]
+
+
+def _mesh_move(problem, strategy, stage: Mesh, samples, times, label):
+    """One re-solve on the knot times ``times`` from the knots ``samples``; returns (report,
+    knots, segment errors)."""
+    times = np.asarray(times, dtype=float)
+    report = _solve(problem, len(times), hermite_trajectories(problem.params, *samples),
+                    stage.solver, strategy.refine_iterations_for(len(times)), strategy.tolerance,
+                    "mesh", label, times=times, warm_start=MESH_WARM_START)
+    finite = report.success and all(np.all(np.isfinite(a)) for a in report.samples)
+    errors = (knot_integration_errors(problem.params, *report.samples) if finite
+              else np.array([math.inf]))
+    report = replace(report, status=f"{report.status}, worst segment error {np.max(errors):.3g}")
+    return report, report.samples, errors
+
+
+def _final(problem, samples, stage: Final, strategy: Strategy, solver, label):
+    """The final solve on the plant from ``samples``: on their own knot times where the mesh
+    moved them (a free duration is then held, as the mesh held it), else on a uniform grid."""
+    from .dircol import solve_on_plant
+
+    t = np.asarray(samples[0], dtype=float)
+    steps = np.diff(t)
+    times = None if np.allclose(steps, steps[0], rtol=1e-9, atol=0) else t
+    if times is not None and problem.duration is None:
+        problem = replace(problem, duration=float(times[-1]), min_duration=None,
+                          max_duration=None)
+    x_traj, u_traj = hermite_trajectories(problem.params, *samples)
+    solution = solve_on_plant(problem, stage.solver or solver, x_traj, u_traj, stage="final",
+                              times=times, max_iterations=stage.max_iterations,
+                              tolerance=stage.tolerance, warm_start=True,
+                              quadratic_cost=strategy.quadratic_cost, origin=label)
+    return solution.report
+
+
+# ---------------------------------------------------------------------------- many paths
+def _task(problem, begin, stages, strategy, refiner, solver):
+    return run_path(problem, begin, stages, strategy, refiner, solver)
+
+
+class InProcess(Executor):
+    """An executor that runs every task at once, in this process (``workers=1``)."""
+
+    def submit(self, fn, /, *args, **kwargs) -> Future:
+        future: Future = Future()
+        try:
+            future.set_result(fn(*args, **kwargs))
+        except Exception as err:  # noqa: BLE001 - handed to the caller through the future
+            future.set_exception(err)
+        return future
+
+
+def usable_workers(strategy: Strategy) -> int:
+    """Worker processes to use: 1 where none can be started (inside a daemonic worker), else
+    ``strategy.workers`` or one per available core."""
+    if multiprocessing.current_process().daemon:
+        return 1
+    try:
+        cores = len(os.sched_getaffinity(0))
+    except AttributeError:  # not Linux
+        cores = os.cpu_count() or 1
+    return max(1, strategy.workers or cores)
+
+
+def _worker_init() -> None:
+    """A worker's initializer: the default SIGTERM (so that stopping the pool stops it,
+    whatever handler the parent had) and no SIGINT (Ctrl-C reaches the parent, which stops
+    the pool)."""
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
-def _run_polish_job(polish, key, samples):
-    say = None if _OUTBOX is None else (lambda line: _OUTBOX.put((key, line)))
-    return polish(samples, say)
-
-
-def usable_workers(strategy: Strategy) -> int:
-    """Worker processes to use: 1 where forking is not safe (not Linux, other threads
-    running, or inside a daemonic worker), else ``strategy.workers`` or one per core."""
-    if (not sys.platform.startswith("linux") or threading.active_count() > 1
-            or multiprocessing.current_process().daemon):
-        return 1
-    wanted = strategy.workers or len(os.sched_getaffinity(0))
-    return max(1, min(wanted, strategy.seed_starts))
+def _context():
+    """'fork' where it is safe (Linux, no other thread: a forked child gets only the calling
+    thread, and a lock another thread held stays locked in it), else 'forkserver' (its
+    server forks from a clean process) or, off Linux, 'spawn'."""
+    if not sys.platform.startswith("linux"):
+        return multiprocessing.get_context("spawn")
+    if threading.active_count() == 1:
+        return multiprocessing.get_context("fork")
+    context = multiprocessing.get_context("forkserver")
+    context.set_forkserver_preload(["drake_acrobot.strategy"])
+    return context
 
 
 POOL_STOP_GRACE_S = 2.0
-"""How long :func:`stop_pool` lets ``Pool.terminate`` work before it kills stragglers, s."""
+"""How long a stopped pool's workers get after SIGTERM before SIGKILL, s."""
 
 
-def stop_pool(pool) -> None:
-    """Stop ``pool`` now, its running stages included (they are not needed any more).
-
-    ``Pool.terminate`` sends SIGTERM to the workers and then waits for each. Seen once (3-link
-    default, a timing script; not in about 60 plans since, whose workers' signal masks, logged
-    after every stage, were always empty): a worker whose mask had SIGTERM blocked, cause
-    unknown, ran on, finished its stage, then waited for the task queue that ``terminate``
-    holds, and both hung for good. So ``terminate`` runs in a helper thread, and whatever
-    worker is still alive after ``POOL_STOP_GRACE_S`` gets SIGKILL, which cannot be blocked.
-    Should ``terminate`` still not return, it is left behind (a daemon thread, which also keeps
-    later plans of this process in one process: :func:`usable_workers`) rather than hang the
-    caller."""
-    workers = list(getattr(pool, "_pool", ()))  # its processes (no public accessor before 3.14)
-    stopper = threading.Thread(target=pool.terminate, name="drake_acrobot pool stop",
-                               daemon=True)
-    stopper.start()
-    stopper.join(POOL_STOP_GRACE_S)
-    if stopper.is_alive():
-        for process in workers:
-            if process.is_alive():
-                process.kill()
-        stopper.join(POOL_STOP_GRACE_S)
-
-
-def cheapest_first(paths) -> list[Path]:
-    """The complete paths, cheapest first (ties: lower start): the order in which they are
-    polished and solved on the plant."""
-    return sorted((p for p in paths if p.complete), key=lambda p: (p.cost, p.start))
-
-
-def run_paths(problem, strategy: Strategy, seeder: str, refiner: str,
-              say: Callable[[str], None] | None = None,
-              starts: Sequence[int] | None = None,
-              polish: Callable | None = None) -> list[Path]:
-    """Every start's path (``starts``: default the first ``seed_starts``), in start order.
-
-    The starts advance together, grid by grid (:func:`knot_schedule`), each grid's stages
-    in parallel where :func:`usable_workers` allows. After each refinement short of the
-    requested grid, paths costing more than ``PRUNE_RATIO`` times the cheapest are held
-    back; they go on only if none of the others reaches the requested grid. The answer
-    depends on the starts alone, never on the number of workers.
-
-    ``polish(samples, say)`` (picklable; e.g. the mesh refinement), if given, is applied to
-    the cheapest complete path's knots, its result kept in that path's ``polished``; with
-    workers it may start as soon as that path is complete, while others still run.
-    """
-    starts = list(range(strategy.seed_starts) if starts is None else starts)
-    schedule = knot_schedule(strategy.seed_knots, problem.knots)
-    if len(schedule) == 1:
-        schedule = schedule + schedule  # seed, then polish on the same grid
-    workers = min(usable_workers(strategy), len(starts))
-    pool = outbox = None
-    if workers > 1:
-        context = multiprocessing.get_context("fork")
-        outbox = context.SimpleQueue()
-        pool = context.Pool(workers, initializer=_set_outbox, initargs=(outbox,))
-    run = _Run(problem, strategy, seeder, refiner, schedule, pool, workers, say,
-               {j: Path(j, (), None, False) for j in starts}, polish=polish, outbox=outbox)
+@contextlib.contextmanager
+def worker_pool(strategy: Strategy, executor: Executor | None = None) -> Iterator[Executor]:
+    """The executor a plan's tasks run on: ``executor`` if given (left running), else one
+    process per usable worker (in this process for one), stopped at the end: at once, its
+    workers killed, if the block ends by an error or an interrupt."""
+    if executor is not None:
+        yield executor
+        return
+    workers = usable_workers(strategy)
+    if workers <= 1:
+        yield InProcess()
+        return
+    pool = ProcessPoolExecutor(workers, mp_context=_context(), initializer=_worker_init)
     try:
-        run.advance(0, starts)
-        complete = cheapest_first(run.paths.values())
-        if polish is not None and complete:
-            j = complete[0].start
-            (value,) = run._results([(j, len(schedule))])
-            run.paths[j] = replace(run.paths[j], polished=value)
-    finally:
-        if pool is not None:
-            stop_pool(pool)
-    return [run.paths[j] for j in starts]
+        yield pool
+    except BaseException:
+        stop_pool(pool)
+        raise
+    pool.shutdown(wait=True)
 
 
-@dataclass
-class _Run:
-    """The state of one :func:`run_paths` call: every start's path so far, and the stages run.
+def stop_pool(pool: ProcessPoolExecutor) -> None:
+    """Stop ``pool`` now, its running tasks included: SIGTERM to every worker, SIGKILL to any
+    still alive after ``POOL_STOP_GRACE_S``."""
+    processes = list(getattr(pool, "_processes", {}).values())  # no public accessor
+    pool.shutdown(wait=False, cancel_futures=True)
+    for process in processes:
+        if process.is_alive():
+            process.terminate()
+    deadline = time.monotonic() + POOL_STOP_GRACE_S
+    for process in processes:
+        process.join(max(0.0, deadline - time.monotonic()))
+        if process.is_alive():
+            process.kill()
+            process.join(1.0)
 
-    Stages are keyed by (start, level in ``schedule``). With a pool, stages certain to be
-    needed go first (:meth:`_sure`), then the ones asked for, and a worker that has none of
-    those runs a stage the paths will probably need next (:meth:`_ahead`) instead of idling:
-    the cheapest successful stage at the finest grid reached has its successor run early.
-    That changes no result, only when it is ready, since a stage depends on nothing but its
-    start and the stage before it; a stage run early and then not needed is dropped, and so is
-    its failure (an exception it raised surfaces only if the stage turns out to be needed).
-    """
 
-    problem: object
-    strategy: Strategy
-    seeder: str
-    refiner: str
-    schedule: list[int]
-    pool: object  # a multiprocessing pool, or None: in this process
-    workers: int
-    say: Callable[[str], None] | None
-    paths: dict[int, Path]
-    polish: Callable | None = None  # applied to complete paths as level len(schedule)
-    outbox: object = None  # the workers' polish progress lines: (key, line)
-    done: dict = field(default_factory=dict)  # (start, level) -> (report, samples)
-    failed: dict = field(default_factory=dict)  # (start, level) -> the exception it raised
-    running: dict = field(default_factory=dict)  # (start, level) -> AsyncResult
-    finished: queue.Queue = field(default_factory=queue.Queue)
-    lines: dict = field(default_factory=dict)  # polish progress lines not yet shown, by key
+@dataclass(frozen=True)
+class Candidate:
+    """A complete path: its label, the order it completed in (ties), its reports; its cost
+    and knots are its last stage's (after the mesh, where there is one)."""
 
-    def stage(self, level: int, group: list[int]) -> list[int]:
-        """Run ``group``'s stages on ``schedule[level]``; return the starts that succeeded."""
-        done = self._results([(j, level) for j in group])
-        last = level == len(self.schedule) - 1
-        for j, (report, samples) in zip(group, done, strict=True):
-            if self.say is not None:
-                self.say(report.describe())
-            self.paths[j] = Path(j, self.paths[j].stages + (report,), samples,
-                                 report.success and last)
-        return [j for j in group if self.paths[j].stages[-1].success]
+    label: str
+    order: int
+    reports: tuple[StageReport, ...]
 
-    def _job(self, key):
-        """(function, argument) of stage ``key``: a seed or refinement, or the polish."""
-        j, level = key
-        previous = self.done[(j, level - 1)][1] if level else None
-        if level == len(self.schedule):
-            return _run_polish_job, (self.polish, key, previous)
-        return _run_stage_job, ((self.problem, self.strategy, j, self.schedule[level],
-                                 previous, self.seeder, self.refiner),)
+    @property
+    def cost(self) -> float:
+        return self.reports[-1].cost
 
-    def _results(self, keys: list) -> list:
-        """The stages ``keys`` (each one's predecessor done), run where not done yet."""
-        if self.pool is None:  # in this process, in order; the polish speaks for itself
-            for key in keys:
-                if key not in self.done:
-                    function, args = self._job(key)
-                    self.done[key] = (self.polish(args[2], self.say)
-                                      if function is _run_polish_job else function(*args))
-        while any(key not in self.done for key in keys):
-            for key in keys:  # a stage run early and then not needed is dropped, errors too
-                if key in self.failed:
-                    raise self.failed[key]
-            needed = [k for k in self._sure(keys) + keys if not self._started(k)]
-            while len(self.running) < self.workers:
-                key = needed.pop(0) if needed else self._ahead()
-                if key is None:
-                    break
-                self._submit(key)
-            self._show(keys)
-            try:
-                key, value, error = self.finished.get(timeout=0.1)
-            except queue.Empty:
-                continue
-            del self.running[key]
-            if error is not None:
-                self.failed[key] = error
-            else:
-                self.done[key] = value
-        self._show(keys)
-        return [self.done[key] for key in keys]
+    @property
+    def samples(self):
+        return self.reports[-1].samples
 
-    def _started(self, key) -> bool:
-        """Whether stage ``key`` is done, running or has failed."""
-        return key in self.done or key in self.running or key in self.failed
+    @property
+    def uniform_samples(self):
+        """The knots of its last solve on a uniform grid (what a retiming starts from)."""
+        return next(r for r in reversed(self.reports) if r.stage in ("seed", "refine")).samples
 
-    def _sure(self, keys) -> list:
-        """Stages certain to be needed after ``keys``, to run before the rest of ``keys``:
-        while seeds run, the first refinement of every seed that succeeded (no seed is held
-        back), so that a start's path goes on at once instead of after every seed."""
-        if not all(level == 0 for _, level in keys):
-            return []
-        return [(j, 1) for j, _ in keys if (j, 0) in self.done and self.done[(j, 0)][0].success]
 
-    def _show(self, keys) -> None:
-        """Pass on the workers' polish lines: now for ``keys``, later for the others."""
-        while self.outbox is not None and not self.outbox.empty():
-            key, line = self.outbox.get()
-            self.lines.setdefault(key, []).append(line)
-        for key in keys:
-            for line in self.lines.pop(key, []):
-                if self.say is not None:
-                    self.say(line)
+def run_tasks(pool: Executor, jobs: list, say) -> list[tuple[StageReport, ...]]:
+    """Submit ``jobs`` (argument tuples of :func:`run_path`), report each as it finishes, and
+    return their results in job order."""
+    futures = {pool.submit(_task, *job): k for k, job in enumerate(jobs)}
+    results: list = [None] * len(jobs)
+    for future in as_completed(futures):
+        reports = future.result()
+        results[futures[future]] = reports
+        if say is not None:
+            for report in reports:
+                say(report.describe())
+    return results
 
-    def _submit(self, key) -> None:
-        put = self.finished.put
-        function, args = self._job(key)
-        self.running[key] = self.pool.apply_async(
-            function, args, callback=lambda v: put((key, v, None)),
-            error_callback=lambda e: put((key, None, e)))
 
-    def _ahead(self):
-        """The stage to run early: the successor of the cheapest successful stage on the
-        finest grid reached (a complete path's successor: its polish) whose successor has not
-        been started; None if none."""
-        last = len(self.schedule) - 1 + (self.polish is not None)
-        ready = [(-level, report.cost, j) for (j, level), (report, _) in self._stages()
-                 if report.success and level < last and not self._started((j, level + 1))]
-        if not ready:
-            return None
-        level, _, j = min(ready)
-        return (j, 1 - level)
+def distinct(candidates: Sequence[Candidate]) -> list[Candidate]:
+    """The candidates cheapest first (ties: the earlier one), one per optimum (costs within
+    ``SAME_OPTIMUM`` of each other count as one)."""
+    out: list[Candidate] = []
+    for c in sorted(candidates, key=lambda c: (c.cost, c.order)):
+        if not out or abs(c.cost - out[-1].cost) > SAME_OPTIMUM * max(1.0, abs(c.cost)):
+            out.append(c)
+    return out
 
-    def _stages(self):
-        """The seeds' and refinements' (key, (report, samples)) done so far."""
-        return [(k, v) for k, v in self.done.items() if k[1] < len(self.schedule)]
 
-    def advance(self, level: int, group: list[int]) -> bool:
-        """Carry ``group`` from ``schedule[level]`` on; True if any reached the last grid."""
-        last = len(self.schedule) - 1
-        for i in range(level, last + 1):
-            group = self.stage(i, group)
-            if not group or i == last:
-                return bool(group)
-            if i == 0:
-                continue  # the seeds' costs predict too little to hold any back
-            best = min(self.paths[j].stages[-1].cost for j in group)
-            held = [j for j in group if self.paths[j].stages[-1].cost > PRUNE_RATIO * best]
-            if held:
-                if self.say is not None:
-                    self.say(f"holding back start(s) {', '.join(str(j + 1) for j in held)}: "
-                             f"over {PRUNE_RATIO:g} x the cheapest at {self.schedule[i]} knots")
-                kept = [j for j in group if j not in held]
-                return self.advance(i + 1, kept) or self.advance(i + 1, held)
-        return False
+@dataclass(frozen=True)
+class SearchResult:
+    """Every path run (``reports``, in run order) and the complete ones (``candidates``)."""
+
+    reports: tuple[StageReport, ...]
+    candidates: tuple[Candidate, ...]
+
+
+def search(problem, strategy: Strategy, refiner: str, pool: Executor,
+           say: Callable[[str], None] | None = None) -> SearchResult:
+    """Steps 1 and 2 of the module docstring: the starts' paths (and the retry), the ranking
+    mesh of the promising ones, then local search (ranked alike); returns every report and
+    every ranked optimum (its cost: after the ranking mesh, so that optima compare by what
+    their knots are worth)."""
+    reports: list[StageReport] = []
+    ranked: list[Candidate] = []
+
+    def run(jobs, labels) -> list[Candidate]:
+        """Run path jobs; return the complete ones, then rank the promising among them."""
+        complete = []
+        for label, result in zip(labels, run_tasks(pool, jobs, say), strict=True):
+            reports.extend(result)
+            if _complete(result, problem.knots):
+                complete.append(Candidate(label, len(ranked) + len(complete), result))
+        promising = _promising(complete, strategy.rank_candidates)
+        rank = strategy.rank_path()
+        if rank:
+            results = run_tasks(pool, [(problem, (c.samples, None, c.label), rank, strategy,
+                                        refiner, None) for c in promising], say)
+            for c, result in zip(promising, results, strict=True):
+                reports.extend(result)
+                ranked.append(replace(c, reports=c.reports + result))
+        else:
+            ranked.extend(promising)
+        return complete
+
+    path = strategy.search_path(problem)
+    starts = strategy.starts(problem, 0, strategy.seed_starts)
+    complete = run([(problem, s, path, strategy, refiner, None) for s in starts],
+                   [s.label for s in starts])
+    if not complete and strategy.retry_starts > 0:
+        retry = replace(strategy, seed_max_iterations=math.ceil(
+            RETRY_SEED_FACTOR * strategy.seed_iterations_for(problem)))
+        capped = [s for s in starts if _seed_capped(reports, s.label)]
+        more = [replace(s, retry=True) for s in
+                capped + retry.starts(problem, strategy.seed_starts, strategy.retry_starts)]
+        if say is not None:
+            say(f"no start reached {problem.knots} knots; trying {len(more)} more starts "
+                f"({len(capped)} again) with seeds capped at "
+                f"{retry.seed_iterations_for(problem)} iterations")
+        run([(problem, s, retry.search_path(problem), retry, refiner, None) for s in more],
+            [s.label for s in more])
+    retimed: set[str] = set()
+    local = strategy.local_path(problem)
+    for round_ in range(strategy.local_rounds):
+        if not ranked:
+            break
+        best_before = distinct(ranked)[0].cost
+        origins = [c for c in distinct(ranked) if c.label not in retimed]
+        origins = origins[: strategy.local_optima]
+        if not origins:
+            break
+        retimed |= {c.label for c in origins}
+        warps = [(c, Warp(c.label, amount, waves)) for c in origins
+                 for amount, waves in strategy.warps]
+        if say is not None:
+            say(f"local search, round {round_ + 1}: {len(warps)} retimings of "
+                f"{', '.join(f'{c.label} ({c.cost:.4g})' for c in origins)}")
+        run([(problem, (c.uniform_samples, w, None), local, strategy, refiner, None)
+             for c, w in warps], [w.label for _, w in warps])
+        if distinct(ranked)[0].cost >= best_before * (1 - LOCAL_GAIN):
+            break  # nothing much cheaper: the search has settled
+    return SearchResult(tuple(reports), tuple(ranked))
+
+
+def _promising(complete: list[Candidate], most: int) -> list[Candidate]:
+    """The distinct complete paths within ``RANK_RATIO`` of the cheapest, at most ``most``."""
+    if not complete:
+        return []
+    kept = distinct(complete)
+    return [c for c in kept if c.cost <= RANK_RATIO * kept[0].cost][:most]
+
+
+def _complete(result, knots) -> bool:
+    """Whether a path ran to its end on the problem's grid (it stops at its first failure;
+    a mesh stage's own report always succeeds, keeping the best knots it found)."""
+    return result[-1].success and result[-1].knots == knots
+
+
+def _seed_capped(reports, label) -> bool:
+    return any(r.start == label and r.stage == "seed" and r.status.startswith("kIterationLimit")
+               for r in reports)

@@ -124,9 +124,11 @@ def test_per_joint_effort_limits_from_the_file_hold(capsys, tmp_path, damped_urd
         assert "overrides" not in err
 
 
-def test_swingup_of_four_links(capsys, tmp_path):
+@pytest.mark.parametrize("quick", [pytest.param(False, marks=pytest.mark.slow), True])
+def test_swingup_of_four_links(capsys, tmp_path, quick):
     out = tmp_path / "four"
-    code, stdout, err = run(capsys, "swingup", "--links", 4, "--no-animation", "--out", out)
+    code, stdout, err = run(capsys, "swingup", "--links", 4, "--no-animation", "--out", out,
+                            *(["--quick"] if quick else []))
     assert code == 0, err
     result = json.loads(stdout)
     assert result["knots"] == 81 and result["knot_integration_error"] <= 0.01

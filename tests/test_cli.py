@@ -67,7 +67,7 @@ def test_bad_input_is_one_line_exit_2(capsys, tmp_path, argv, words):
 @pytest.fixture(scope="module")
 def swingup_dir(tmp_path_factory):
     out = tmp_path_factory.mktemp("swingup") / "run"
-    code = main(["swingup", "--links", "2", "--knots", "11", "--solver", "snopt",
+    code = main(["swingup", "--links", "2", "--knots", "11", "--solver", "snopt", "--quick",
                  "--out", str(out)])
     assert code == 0
     return out
@@ -119,7 +119,7 @@ def test_swingup_csvs(swingup_dir):
 def test_swingup_mesh_tolerance_none_keeps_uniform_knots_and_a_miss_warns(capsys, tmp_path):
     out = tmp_path / "uniform"
     code, _, err = run(capsys, "swingup", "--knots", "11", "--mesh-tolerance", "none",
-                       "--solver", "snopt", "--no-animation", "--out", str(out))
+                       "--solver", "snopt", "--quick", "--no-animation", "--out", str(out))
     assert code == 0 and "warning" not in err
     result = json.loads((out / "result.json").read_text())
     assert result["knot_tolerance"] is None and result["knots_meet_tolerance"] is None
@@ -127,7 +127,8 @@ def test_swingup_mesh_tolerance_none_keeps_uniform_knots_and_a_miss_warns(capsys
         t = np.array([float(row[0]) for row in list(csv.reader(f))[1:]])
     assert np.allclose(np.diff(t), 0.4)
     code, _, err = run(capsys, "swingup", "--knots", "11", "--mesh-tolerance", "1e-9",
-                       "--solver", "snopt", "--no-animation", "--out", str(tmp_path / "tight"))
+                       "--solver", "snopt", "--quick", "--no-animation",
+                       "--out", str(tmp_path / "tight"))
     assert code == 0 and "misses its next knot" in err  # a plan, but told it is not that good
 
 
@@ -179,7 +180,7 @@ def test_analyze_json(capsys, n):
 def test_swingup_track_lands_and_open_loop_drifts(capsys, tmp_path):
     out = tmp_path / "track"
     code, stdout, _ = run(capsys, "swingup", "--knots", "21", "--solver", "snopt", "--track",
-                          "--no-animation", "--out", str(out))
+                          "--quick", "--no-animation", "--out", str(out))
     summary = json.loads(stdout)
     assert code == 0
     assert summary["closed_loop_final_error"] < 1e-2

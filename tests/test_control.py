@@ -18,7 +18,7 @@ from drake_acrobot.control import (
     wrap_state_error,
 )
 from drake_acrobot.simulate import replay_open_loop
-from drake_acrobot.swingup import Strategy, SwingUpProblem, plan_swingup
+from drake_acrobot.swingup import QUICK, SwingUpProblem, plan_swingup
 from drake_acrobot.verify import random_params
 
 
@@ -97,7 +97,7 @@ def test_bad_weights():
 @pytest.fixture(scope="module")
 def plan_and_tracker():
     p = default_params(2)
-    plan = plan_swingup(SwingUpProblem(p, knots=21), solver="snopt", strategy=Strategy())
+    plan = plan_swingup(SwingUpProblem(p, knots=21), solver="snopt", strategy=QUICK)
     assert plan.success
     return plan, design_tracking(p, plan)
 

@@ -7,9 +7,10 @@ import pytest
 from pydrake.autodiffutils import ExtractGradient, InitializeAutoDiff
 
 from drake_acrobot import AcrobotParams, default_params
+from drake_acrobot.dircol import build as _build
 from drake_acrobot.dynamics import ChainDynamics
 from drake_acrobot.plant import load_acrobot
-from drake_acrobot.swingup import SwingUpProblem, _build
+from drake_acrobot.swingup import SwingUpProblem
 from drake_acrobot.transcription import (
     SEGMENTS_PER_CONSTRAINT,
     HermiteSimpson,
@@ -109,11 +110,11 @@ def test_defect_jacobian_and_autodiff_path_match_finite_differences(free, knots)
     assert all(chained)
 
 
-def test_effort_cost_is_the_trapezoid_integral_for_fixed_and_free_duration():
+def test_effort_cost_is_the_exact_integral_for_fixed_and_free_duration():
+    # u linear between knots: integral u^2 = sum h/3 (a^2 + a b + b^2), checked against a fine
+    # quadrature of the interpolated input.
     rng = np.random.default_rng(4)
     U = rng.normal(0, 5, (9, 1))
-    w = np.full(9, 1.0)
-    w[[0, -1]] = 0.5
     for free, h in ((False, 4.0 / 8), (True, 0.37)):
         program = HermiteSimpson(_problem(default_params(2), knots=9, free=free), 9)
         prog = program.prog
@@ -122,7 +123,9 @@ def test_effort_cost_is_the_trapezoid_integral_for_fixed_and_free_duration():
         if free:
             z[prog.FindDecisionVariableIndex(program.h[0])] = h
         cost = sum(prog.EvalBinding(b, z)[0] for b in prog.GetAllCosts())
-        assert cost == pytest.approx(h * np.sum(w * U[:, 0] ** 2), rel=1e-12)
+        fine = np.linspace(0.0, 8 * h, 80001)
+        u = np.interp(fine, h * np.arange(9), U[:, 0])
+        assert cost == pytest.approx(np.trapezoid(u**2, fine), rel=1e-8)
 
 
 def test_reconstruction_interpolates_the_knots_with_the_dynamics_as_slopes():

@@ -1,0 +1,155 @@
+"""The swing-up's stages, declared as data, and the one result type every stage returns.
+
+A plan is a continuation: each stage solves the swing-up once more, warm-started from the
+previous stage's knots, as OptimTraj runs its array of ``options``. :mod:`drake_acrobot.strategy`
+runs lists of these; a user may declare their own (``Strategy(path=...)``).
+
+* :class:`Seed` solves from a start's initial guess (:class:`Start`) on a coarse grid;
+* :class:`Refine` resamples the knots onto a finer grid (or retimes them, :class:`Warp`) and
+  re-solves;
+* :class:`Mesh` moves the knots (same count) until each segment obeys the dynamics;
+* :class:`Final` solves once more, by Drake's ``DirectCollocation`` on the plant.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .params import DEFAULT_MESH_TOLERANCE
+
+
+@dataclass(frozen=True)
+class Seed:
+    """Solve from the start's initial guess on ``knots`` knots by ``solver``, capped at
+    ``max_iterations`` (None: the strategy's rule for the problem), to ``tolerance``, with the
+    chain's effort limits times ``effort_scale`` (None: no limit; a continuation in the
+    limit starts from the easier problem)."""
+
+    knots: int = 11
+    solver: str = "ipopt"
+    max_iterations: int | None = None
+    tolerance: float = 1e-6
+    effort_scale: float | None = 1.0
+
+
+@dataclass(frozen=True)
+class Refine:
+    """Resample the previous stage's knots onto ``knots`` knots (None: the problem's) and solve
+    by ``solver`` (None: the strategy's refiner for the problem), capped at ``max_iterations``
+    (None: scaled with the grid), with the effort limits times ``effort_scale`` (None: none)."""
+
+    knots: int | None = None
+    solver: str | None = None
+    max_iterations: int | None = None
+    tolerance: float = 1e-8
+    effort_scale: float | None = 1.0
+
+
+@dataclass(frozen=True)
+class Mesh:
+    """Move the knots (same count) until every segment, integrated on its own, lands within
+    ``tolerance`` (rad, rad/s) of the next knot, in at most ``rounds`` moves, each re-solved by
+    ``solver`` (a failed move is retried half as far); the best mesh is kept."""
+
+    tolerance: float = DEFAULT_MESH_TOLERANCE
+    rounds: int = 8
+    solver: str = "ipopt"
+
+
+@dataclass(frozen=True)
+class Final:
+    """Solve once more by ``DirectCollocation`` on the plant, by ``solver`` (None: the one the
+    plan was asked for), from the previous knots (an optimum already)."""
+
+    solver: str | None = None
+    max_iterations: int = 1000
+    tolerance: float = 1e-8
+
+
+@dataclass(frozen=True)
+class Start:
+    """An initial guess (rad, rad/s against s): the straight line from hanging to upright
+    (``index`` 0) or its smooth perturbation number ``index``, plus ``winding`` extra
+    revolutions of the first elbow out and back (``2 pi winding sin(pi t/T)``), over
+    ``duration`` s (None: the problem's nominal duration); ``retry``: one of the retry round
+    (a longer seed budget)."""
+
+    index: int
+    winding: int = 0
+    duration: float | None = None
+    retry: bool = False
+
+    @property
+    def label(self) -> str:
+        turns = "" if not self.winding else f", elbow {self.winding:+d} turn"
+        span = "" if self.duration is None else f", {self.duration:.3g} s"
+        return f"start {self.index + 1}{turns}{span}{' (retry)' if self.retry else ''}"
+
+
+@dataclass(frozen=True)
+class Warp:
+    """A restart from an optimum's knots, retimed: the knot at time ``t`` takes the state the
+    optimum had at ``T tau(t/T)``, ``tau(s) = s + amount sin(waves pi s) / (waves pi)`` (its
+    speeds scaled by ``dtau/ds``), so that the same motion happens earlier or later. Local
+    search: optima of the swing-up differ largely in the timing of the same swings."""
+
+    origin: str
+    amount: float
+    waves: int = 1
+
+    @property
+    def label(self) -> str:
+        return f"{self.origin} warped {self.amount:+g} x {self.waves}"
+
+    def apply(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(tau(t) in s, dtau/dt) at the knot times ``t``."""
+        T = t[-1]
+        s, w = t / T, self.waves * math.pi
+        return T * (s + self.amount * np.sin(w * s) / w), 1 + self.amount * np.cos(w * s)
+
+
+@dataclass(frozen=True)
+class StageReport:
+    """One solver call: its stage ("seed", "refine", "mesh", "final" or "plain"), the start or
+    restart it belongs to (``start``, a label; None for the plan's own stages), its grid,
+    solver, model ("numpy": :mod:`drake_acrobot.transcription`; "plant": ``DirectCollocation``
+    on the plant), outcome, cost (the transcription's objective), wall time (s), IPOPT
+    iterations (None for other solvers), function evaluations, and the knots it ended on
+    (``samples``: t (K,), x (K, nx), u (K, nu); not compared, not shown)."""
+
+    stage: str
+    start: str | None
+    knots: int
+    solver: str
+    model: str
+    success: bool
+    status: str
+    cost: float
+    solve_time_s: float
+    iterations: int | None
+    evaluations: int
+    samples: tuple | None = field(default=None, repr=False, compare=False)
+
+    @classmethod
+    def of(cls, stage: str, start: str | None, knots: int, solver: str, model: str, out,
+           wall_s: float, *, samples=None, note: str = "") -> StageReport:
+        """The report of one ``solve_program`` outcome; a non-finite solution is a failure and
+        says so; ``note`` is appended to the solver's status."""
+        finite = samples is None or all(np.all(np.isfinite(a)) for a in samples)
+        status = out.status if finite else f"{out.status} (non-finite solution)"
+        return cls(stage, start, knots, solver, model, out.success and finite, status + note,
+                   out.optimal_cost, wall_s, out.iterations,
+                   out.evaluations, samples)
+
+    def describe(self) -> str:
+        start = "" if self.start is None else f"{self.start}, "
+        return (f"{self.stage}: {start}{self.knots} knots, {self.solver} on the {self.model}: "
+                f"{self.status}, cost {self.cost:.4g}, {self.solve_time_s:.2f} s")
+
+    def to_dict(self) -> dict:
+        """Plain-JSON form (without the knots)."""
+        return {name: getattr(self, name) for name in self.__dataclass_fields__
+                if name != "samples"}

@@ -1,0 +1,282 @@
+"""The strategy's control flow, driven by scripted solver outcomes (never by hoping a real
+solver fails or converges in so many iterations)."""
+
+from __future__ import annotations
+
+from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
+import pytest
+
+import drake_acrobot.strategy as strategy_module
+from drake_acrobot import ProblemError, default_params
+from drake_acrobot.stages import Final, Mesh, Refine, Seed, StageReport, Start, Warp
+from drake_acrobot.strategy import (
+    QUICK,
+    RANK_RATIO,
+    Strategy,
+    initial_guess,
+    knot_schedule,
+    seed_guesses,
+    worker_pool,
+)
+from drake_acrobot.swingup import SwingUpProblem, plan_swingup
+
+PROBLEM = SwingUpProblem(default_params(2), knots=41, duration=4.0)
+SCRIPTED = dict(mesh_tolerance=None, workers=1, windings=(0,))  # the flow alone, plain labels
+
+
+class Script:
+    """Replaces every solver call: ``rule(label, stage, knots, limited)`` gives its outcome, a
+    cost, None (it fails) or "cap" (it stops at its iteration cap). The knots it returns carry
+    the label's start number in x[:, 0] offsets, so that later stages can be traced."""
+
+    def __init__(self, monkeypatch, rule, final=None):
+        self.rule, self.final_rule, self.calls = rule, final or (lambda label: True), []
+        monkeypatch.setattr(strategy_module, "_solve", self.solve)
+        monkeypatch.setattr(strategy_module, "_final", self.final)
+
+    def solve(self, problem, knots, guess, solver, max_iterations, tolerance, stage, label,
+              times=None, warm_start=False):
+        limited = problem.params.limited
+        self.calls.append((label, stage, knots, solver, max_iterations, limited))
+        outcome = self.rule(label, stage, knots, limited)
+        ok = outcome not in (None, "cap")
+        t = np.linspace(0.0, 4.0, knots) if times is None else np.asarray(times)
+        x = np.full((knots, problem.params.n_states), outcome if ok else 0.0)  # its cost
+        u = np.zeros((knots, problem.params.n_inputs))
+        return StageReport(stage, label, knots, solver, "numpy", ok,
+                           "kIterationLimit" if outcome == "cap" else "scripted",
+                           outcome if ok else 1e9, 0.0, None, 0, (t, x, u))
+
+    def final(self, problem, samples, stage, strategy, solver, label):
+        ok = self.final_rule(label)
+        self.calls.append((label, "final", len(samples[0]), solver, None, True))
+        return StageReport("final", label, len(samples[0]), solver, "plant", ok, "scripted",
+                           float(samples[1][0, 0]), 0.0, None, 0, samples)  # the knots' cost
+
+    def labels(self, stage=None):
+        return [c[0] for c in self.calls if stage is None or c[1] == stage]
+
+
+def by_start(table, default=None):
+    """A rule from {start number (1-based): {(stage, knots, limited): outcome}}."""
+    def rule(label, stage, knots, limited):
+        number = int(label.split()[1].rstrip(","))
+        return table.get(number, {}).get((stage, knots, limited), default)
+    return rule
+
+
+def full_path(cost_limited, cost_free=100.0):
+    """Every stage of the default path succeeds; the last, on the chain's own limits, costs
+    ``cost_limited``."""
+    return {("seed", 11, False): cost_free, ("refine", 21, False): cost_free,
+            ("refine", 41, False): cost_free, ("refine", 41, True): cost_limited}
+
+
+def test_every_start_runs_the_declared_path():
+    strategy = Strategy()
+    path = strategy.search_path(PROBLEM)
+    assert path == (Seed(11, "ipopt", None, 1e-6, None), Refine(21, None, None, 1e-8, None),
+                    Refine(41, None, None, 1e-8, None),
+                    Refine(41, None, strategy_module.CONTINUATION_ITERATIONS, 1e-8, 1.0))
+    assert strategy.rank_path() == (Mesh(0.01, 2, "ipopt"),)
+    assert strategy.polish_path() == (Mesh(0.01, 8, "ipopt"), Final(None, 1000, 1e-8))
+    text = strategy.describe(PROBLEM)
+    assert ("Seed(11, no limit) -> Refine(21, no limit) -> Refine(41, no limit) -> Refine(41)"
+            in text)
+    # a chain without effort limits has nothing to continue in
+    free = SwingUpProblem(default_params(2, torque_limit=None), knots=41)
+    assert [s.effort_scale for s in strategy.search_path(free)] == [1.0, 1.0, 1.0]
+
+
+def test_paths_run_their_stages_in_order_and_stop_at_a_failure(monkeypatch):
+    table = {1: full_path(60.0), 2: {**full_path(50.0), ("refine", 21, False): None}}
+    script = Script(monkeypatch, by_start(table))
+    plan = plan_swingup(PROBLEM, solver="snopt",
+                        strategy=Strategy(seed_starts=2, local_rounds=0, **SCRIPTED))
+    start1 = [c[1:4] + (c[5],) for c in script.calls if c[0] == "start 1"]
+    assert start1 == [("seed", 11, "ipopt", False), ("refine", 21, "ipopt", False),
+                      ("refine", 41, "ipopt", False), ("refine", 41, "ipopt", True),
+                      ("final", 41, "snopt", True)]
+    start2 = [c[1:3] for c in script.calls if c[0].startswith("start 2")]
+    assert start2 == [("seed", 11), ("refine", 21)]  # ended at its failure
+    assert plan.success and [o["found_by"] for o in plan.optima] == ["start 1"]
+
+
+def test_the_cheapest_optimum_is_chosen_and_a_failed_final_falls_back(monkeypatch):
+    table = {1: full_path(70.0), 2: full_path(50.0), 3: full_path(60.0)}
+    script = Script(monkeypatch, by_start(table), final=lambda label: label != "start 2")
+    plan = plan_swingup(PROBLEM, solver="snopt",
+                        strategy=Strategy(seed_starts=3, local_rounds=0, **SCRIPTED))
+    assert [c[0] for c in script.calls if c[1] == "final"] == ["start 2", "start 3"]
+    assert plan.success and plan.cost == 60.0
+    assert [o["found_by"] for o in plan.optima] == ["start 2", "start 3", "start 1"]
+    assert [o["chosen"] for o in plan.optima] == [False, True, False]
+
+
+def test_every_final_failing_fails_the_plan(monkeypatch):
+    Script(monkeypatch, by_start({1: full_path(70.0)}), final=lambda label: False)
+    plan = plan_swingup(PROBLEM, solver="snopt",
+                        strategy=Strategy(seed_starts=1, local_rounds=0, **SCRIPTED))
+    assert not plan.success and not any(o["chosen"] for o in plan.optima)
+
+
+def test_no_complete_start_reports_the_furthest_as_failed(monkeypatch):
+    table = {1: {("seed", 11, False): 10.0, ("refine", 21, False): 20.0},
+             2: {("seed", 11, False): 10.0}}
+    Script(monkeypatch, by_start(table))
+    plan = plan_swingup(PROBLEM, solver="snopt", strategy=Strategy(
+        seed_starts=2, retry_starts=0, local_rounds=0, **SCRIPTED))
+    assert not plan.success and plan.status.startswith("no start reached 41 knots")
+    assert "start 1, refine at 41 knots" in plan.status  # the furthest: start 1 got to 41
+    assert plan.knots_meet_tolerance is None and plan.optima == ()
+
+
+def test_the_retry_reruns_capped_seeds_with_a_longer_budget_and_new_starts(monkeypatch):
+    def rule(label, stage, knots, limited):
+        if "(retry)" not in label:
+            return "cap" if label == "start 1" else None  # start 1's seed hit its cap
+        return 40.0 if label == "start 3 (retry)" else None
+
+    script = Script(monkeypatch, rule)
+    plan = plan_swingup(PROBLEM, solver="snopt", strategy=Strategy(
+        seed_starts=2, seed_max_iterations=4, retry_starts=1, local_rounds=0, **SCRIPTED))
+    seeds = [(c[0], c[4]) for c in script.calls if c[1] == "seed"]
+    assert seeds == [("start 1", 4), ("start 2", 4), ("start 1 (retry)", 10),
+                     ("start 3 (retry)", 10)]  # ceil(2.5 * 4)
+    assert plan.success and plan.optima[0]["found_by"] == "start 3 (retry)"
+
+
+def test_local_search_retimes_the_cheapest_and_keeps_a_cheaper_find(monkeypatch):
+    table = {1: full_path(70.0), 2: full_path(80.0), 3: full_path(300.0)}
+
+    def rule(label, stage, knots, limited):
+        if "warped" in label:  # start 2 retimed earlier lands in a cheaper optimum
+            return 55.0 if label == "start 2 warped -0.3 x 1" else 90.0
+        return by_start(table)(label, stage, knots, limited)
+
+    script = Script(monkeypatch, rule)
+    plan = plan_swingup(PROBLEM, solver="snopt", strategy=Strategy(
+        seed_starts=3, local_rounds=3, local_optima=2, warps=((-0.3, 1), (0.3, 1)),
+        **SCRIPTED))
+    warped = [c[0] for c in script.calls if "warped" in c[0] and c[1] == "refine"]
+    round1 = ["start 1 warped -0.3 x 1", "start 1 warped +0.3 x 1",
+              "start 2 warped -0.3 x 1", "start 2 warped +0.3 x 1"]
+    assert warped[:4] == round1  # the two cheapest; start 3 was not promising (> 2 x)
+    # round 2 retimes the optima not retimed yet, cheapest first, and finds nothing cheaper:
+    assert warped[4:6] == ["start 2 warped -0.3 x 1 warped -0.3 x 1",
+                           "start 2 warped -0.3 x 1 warped +0.3 x 1"]
+    assert len(warped) == 8 and plan.cost == 55.0
+    assert plan.optima[0]["found_by"] == "start 2 warped -0.3 x 1"
+    assert all(c[2] == 41 and c[5] for c in script.calls if "warped" in c[0])
+
+
+def test_only_promising_optima_are_ranked(monkeypatch):
+    # ranking mesh scripted: an optimum's ranked cost is its uniform cost minus 1
+    table = {j: full_path(cost) for j, cost in enumerate((50.0, 90.0, 99.0, 101.0, 400.0), 1)}
+    Script(monkeypatch, by_start(table))
+    ranked = []
+
+    def mesh(problem, samples, stage, strategy, label):
+        ranked.append(label)
+        cost = next(v for (s, k, lim), v in table[int(label.split()[1])].items() if lim)
+        return [StageReport("mesh", label, 41, "ipopt", "numpy", True, "kept the knots", cost - 1,
+                            0.0, None, 0, samples)]
+
+    monkeypatch.setattr(strategy_module, "_mesh", mesh)
+    plan = plan_swingup(PROBLEM, solver="snopt", strategy=Strategy(
+        seed_starts=5, rank_candidates=3, local_rounds=0, workers=1, windings=(0,)))
+    assert RANK_RATIO == 2.0
+    assert ranked[:3] == ["start 1", "start 2", "start 3"]  # <= 2 x 50, at most 3
+    assert [o["found_by"] for o in plan.optima] == ["start 1", "start 2", "start 3"]
+    assert plan.optima[0]["cost"] == 49.0 and plan.optima[0]["uniform_cost"] == 50.0
+
+
+@pytest.mark.parametrize("how", ["one process", "two workers", "a caller's executor"])
+def test_the_plan_depends_on_the_starts_alone(monkeypatch, how):
+    table = {1: full_path(70.0), 2: full_path(50.0), 3: full_path(60.0), 4: full_path(50.0)}
+    Script(monkeypatch, by_start(table))
+    strategy = Strategy(seed_starts=4, local_rounds=0, mesh_tolerance=None, windings=(0,),
+                        workers=2 if how == "two workers" else 1)
+    kwargs = {}
+    if how == "a caller's executor":
+        kwargs["executor"] = ThreadPoolExecutor(2)
+    plan = plan_swingup(PROBLEM, solver="snopt", strategy=strategy, **kwargs)
+    # start 2 and 4 tie at 50: the earlier start wins, whatever finished first
+    assert [o["found_by"] for o in plan.optima] == ["start 2", "start 3", "start 1"]
+    assert plan.optima[0]["chosen"] and plan.cost == 50.0
+
+
+def test_a_callers_executor_is_used_and_left_running():
+    submitted = []
+
+    class Counting(strategy_module.InProcess):
+        def submit(self, fn, /, *args, **kwargs):
+            submitted.append(fn)
+            return super().submit(fn, *args, **kwargs)
+
+    executor = Counting()
+    with worker_pool(Strategy(workers=2), executor) as pool:
+        assert pool is executor
+        assert pool.submit(len, [1, 2]).result() == 2
+    assert submitted == [len]
+
+
+def test_quick_is_a_smaller_strategy():
+    assert QUICK.seed_starts < Strategy().seed_starts and QUICK.local_rounds == 0
+
+
+@pytest.mark.parametrize("kwargs, words", [
+    (dict(workers=0), "workers"), (dict(seed_starts=0), "seed_starts"),
+    (dict(seed_knots=2), "seed_knots"), (dict(refine_max_iterations=0), "refine_max_iterations"),
+    (dict(mesh_tolerance=0.0), "mesh_tolerance"), (dict(mesh_tolerance=float("nan")),
+                                                   "mesh_tolerance"),
+    (dict(mesh_rounds=0), "mesh_rounds"), (dict(retry_starts=-1), "retry_starts"),
+    (dict(refiner="cplex"), "refiner"), (dict(continuation=(None, 2.0)), "ending with 1.0"),
+    (dict(continuation=(0.5, 1.0)), "continuation"), (dict(windings=()), "windings"),
+    (dict(path=(Refine(21),)), "a Seed followed by"), (dict(local_rounds=-1), "local_rounds"),
+])
+def test_bad_strategies(kwargs, words):
+    with pytest.raises(ProblemError, match=words):
+        Strategy(**kwargs)
+
+
+def test_guesses_are_deterministic_and_independent_of_how_many_run():
+    a = initial_guess(PROBLEM, Start(3, 1), 11)
+    b = initial_guess(PROBLEM, Start(3, 1), 11)
+    assert np.allclose(a.value(1.3), b.value(1.3))
+    assert np.allclose(seed_guesses(PROBLEM, 11, 4)[3].value(1.0),
+                       seed_guesses(PROBLEM, 11, 6)[3].value(1.0))
+    line = initial_guess(PROBLEM, Start(0), 11)
+    assert np.allclose(line.value(2.0).ravel()[:2], [np.pi / 2, 0.0])
+    wound = initial_guess(PROBLEM, Start(0, 1), 11)  # the elbow a turn out and back
+    assert np.isclose(wound.value(2.0).ravel()[1], 2 * np.pi)
+    for guess in (a, line, wound):  # every guess joins the boundary angles
+        assert np.allclose(guess.value(0.0).ravel()[:2], 0.0)
+        assert np.allclose(guess.value(4.0).ravel()[:2], [np.pi, 0.0])
+
+
+def test_a_warp_retimes_the_knots_but_keeps_their_ends():
+    warp = Warp("start 1", 0.3, 1)
+    t = np.linspace(0.0, 4.0, 9)
+    tau, rate = warp.apply(t)
+    assert tau[0] == 0.0 and tau[-1] == pytest.approx(4.0) and np.all(np.diff(tau) > 0)
+    assert tau[4] == pytest.approx(2.0 + 0.3 * 4 / np.pi)  # the middle happens later
+    assert np.allclose(np.gradient(tau, t)[1:-1], rate[1:-1], atol=0.05)
+
+
+def test_knot_schedule():
+    assert knot_schedule(11, 41) == [11, 21, 41]
+    assert knot_schedule(11, 81) == [11, 21, 41, 81]
+    assert knot_schedule(11, 30) == [11, 21, 30]
+    assert knot_schedule(11, 11) == [11]
+    assert knot_schedule(11, 7) == [7]
+
+
+def test_a_free_duration_spreads_the_starts_over_its_interval():
+    free = SwingUpProblem(default_params(2), knots=41, duration=None, min_duration=2.0,
+                          max_duration=6.0)
+    starts = Strategy().starts(free, 0, 8)
+    assert {s.duration for s in starts} == {6.0, 4.0} and starts[0].duration == 6.0
+    assert {s.winding for s in starts} == {0, 1}
