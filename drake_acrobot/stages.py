@@ -26,26 +26,30 @@ class Seed:
     """Solve from the start's initial guess on ``knots`` knots by ``solver``, capped at
     ``max_iterations`` (None: the strategy's rule for the problem), to ``tolerance``, with the
     chain's effort limits times ``effort_scale`` (None: no limit; a continuation in the
-    limit starts from the easier problem)."""
+    limit starts from the easier problem); ``free_duration`` (lo, hi): a fixed duration T
+    left free in [lo T, hi T] (a continuation in the duration)."""
 
     knots: int = 11
     solver: str = "ipopt"
     max_iterations: int | None = None
     tolerance: float = 1e-6
     effort_scale: float | None = 1.0
+    free_duration: tuple[float, float] | None = None
 
 
 @dataclass(frozen=True)
 class Refine:
     """Resample the previous stage's knots onto ``knots`` knots (None: the problem's) and solve
     by ``solver`` (None: the strategy's refiner for the problem), capped at ``max_iterations``
-    (None: scaled with the grid), with the effort limits times ``effort_scale`` (None: none)."""
+    (None: scaled with the grid), with the effort limits times ``effort_scale`` (None: none)
+    and, with ``free_duration`` (lo, hi), a fixed duration T left free in [lo T, hi T]."""
 
     knots: int | None = None
     solver: str | None = None
     max_iterations: int | None = None
     tolerance: float = 1e-8
     effort_scale: float | None = 1.0
+    free_duration: tuple[float, float] | None = None
 
 
 @dataclass(frozen=True)
@@ -75,18 +79,21 @@ class Start:
     (``index`` 0) or its smooth perturbation number ``index``, plus ``winding`` extra
     revolutions of the first elbow out and back (``2 pi winding sin(pi t/T)``), over
     ``duration`` s (None: the problem's nominal duration); ``retry``: one of the retry round
-    (a longer seed budget)."""
+    (a longer seed budget); ``free``: its path leaves a fixed duration free at first
+    (``Strategy.duration_continuation``)."""
 
     index: int
     winding: int = 0
     duration: float | None = None
     retry: bool = False
+    free: bool = False
 
     @property
     def label(self) -> str:
         turns = "" if not self.winding else f", elbow {self.winding:+d} turn"
         span = "" if self.duration is None else f", {self.duration:.3g} s"
-        return f"start {self.index + 1}{turns}{span}{' (retry)' if self.retry else ''}"
+        free = ", free T" if self.free else ""
+        return f"start {self.index + 1}{turns}{span}{free}{' (retry)' if self.retry else ''}"
 
 
 @dataclass(frozen=True)

@@ -109,6 +109,10 @@ class Strategy:
         continuation: the effort limits' scales the path goes through (None: no limit): the
             grids are solved at the first, then the problem's grid at each of the rest; the
             last is 1.0, the chain's own limits.
+        duration_continuation: (lo, hi): for a fixed duration T, every other pair of starts
+            solves its first-scale stages with the duration free in [lo T, hi T], then the
+            rest at T (measured, 2-link, 6 s: the free-duration search ends at 6 s on an
+            optimum of 26.9 that no fixed-6 s start reached, 35.3 at best); None: none.
         mesh_tolerance, rank_mesh_rounds, mesh_rounds: the :class:`Mesh` stages (rad and
             rad/s): every path ends with ``rank_mesh_rounds`` moves of its knots, enough for
             optima to compare by what their knots are worth (a uniform grid under-resolves
@@ -137,6 +141,7 @@ class Strategy:
     tolerance: float = 1e-8
     refiner: str | None = None
     continuation: tuple[float | None, ...] = (None, 1.0)
+    duration_continuation: tuple[float, float] | None = (0.5, 1.0)
     path: tuple | None = None
     retry_starts: int = 10
     local_rounds: int = 2
@@ -208,7 +213,7 @@ class Strategy:
         return max(self.refine_max_iterations,
                    round(self.refine_max_iterations * (knots - 1) / 40))
 
-    def search_path(self, problem) -> tuple:
+    def search_path(self, problem, start: Start | None = None) -> tuple:
         """The declared stages of every start: ``path``, or the default chain: a Seed and a
         Refine per grid of :func:`knot_schedule`, at the effort limits' first continuation
         scale, then a Refine on the problem's grid at each further scale (skipped for a chain
@@ -218,8 +223,11 @@ class Strategy:
         schedule = knot_schedule(self.seed_knots, problem.knots)
         scales = list(self.continuation) if problem.params.limited else [1.0]
         first = scales[0]
-        stages = [Seed(schedule[0], "ipopt", None, self.seed_tolerance, first),
-                  *(Refine(k, None, None, self.tolerance, first) for k in schedule[1:])]
+        free = self.duration_continuation if start is not None and start.free else None
+        stages = [Seed(schedule[0], "ipopt", None, self.seed_tolerance, first, free),
+                  *(Refine(k, None, None, self.tolerance, first, free) for k in schedule[1:])]
+        if free is not None and len(scales) == 1:  # no limit to continue in: back to T here
+            stages.append(Refine(problem.knots, None, None, self.tolerance, 1.0))
         stages += [Refine(problem.knots, None, CONTINUATION_ITERATIONS, self.tolerance, scale)
                    for scale in scales[1:]]
         if len(stages) == 1:
@@ -248,12 +256,15 @@ class Strategy:
         over its interval (the longest first: minimum effort usually wants it)."""
         out = []
         for j in range(first, first + count):
-            duration = None
+            duration, free = None, False
+            pair = (j // len(self.windings)) % 2
             if problem.duration is None:
                 spread = (problem.max_duration, 0.5 * (problem.min_duration
                                                        + problem.max_duration))
-                duration = spread[(j // len(self.windings)) % len(spread)]
-            out.append(Start(j, self.windings[j % len(self.windings)], duration))
+                duration = spread[pair]
+            else:
+                free = self.duration_continuation is not None and pair == 1
+            out.append(Start(j, self.windings[j % len(self.windings)], duration, free=free))
         return out
 
     def describe(self, problem) -> str:
@@ -277,7 +288,9 @@ def _stage_name(stage) -> str:
     if isinstance(stage, Seed | Refine):
         scale = stage.effort_scale
         limit = ", no limit" if scale is None else "" if scale == 1.0 else f", limit x{scale:g}"
-        return f"{type(stage).__name__}({stage.knots or 'all'}{limit})"
+        free = "" if stage.free_duration is None else \
+            f", T free in {stage.free_duration[0]:g}-{stage.free_duration[1]:g} T"
+        return f"{type(stage).__name__}({stage.knots or 'all'}{limit}{free})"
     if isinstance(stage, Mesh):
         return f"Mesh({stage.tolerance:g}, {stage.rounds} moves)"
     return "Final(plant)"
@@ -405,17 +418,29 @@ def with_effort_scale(problem, scale: float | None):
     return replace(problem, params=replace(params, torque_limit=limits))
 
 
+def with_free_duration(problem, free: tuple[float, float] | None):
+    """``problem`` with a fixed duration T left free in [lo T, hi T] (``free``: (lo, hi))."""
+    if free is None or problem.duration is None:
+        return problem
+    lo, hi = free
+    return replace(problem, duration=None, min_duration=lo * problem.duration,
+                   max_duration=hi * problem.duration)
+
+
 def _seed(problem, start: Start, stage: Seed, strategy: Strategy, label):
     if not isinstance(start, Start):
         raise ProblemError("a Seed stage needs a Start to solve from")
     guess = initial_guess(problem, start, stage.knots, strategy.seed)
     cap = stage.max_iterations or strategy.seed_iterations_for(problem)
-    return _solve(with_effort_scale(problem, stage.effort_scale), stage.knots, (guess, None),
-                  stage.solver, cap, stage.tolerance, "seed", label)
+    problem = with_free_duration(with_effort_scale(problem, stage.effort_scale),
+                                 stage.free_duration)
+    return _solve(problem, stage.knots, (guess, None), stage.solver, cap, stage.tolerance,
+                  "seed", label)
 
 
 def _refine(problem, samples, warp, stage: Refine, strategy: Strategy, refiner, label):
-    problem = with_effort_scale(problem, stage.effort_scale)
+    problem = with_free_duration(with_effort_scale(problem, stage.effort_scale),
+                                 stage.free_duration)
     knots = stage.knots or problem.knots
     if warp is not None:
         guess = warped_guess(problem.params, samples, warp)
@@ -678,10 +703,9 @@ def search(problem, strategy: Strategy, refiner: str, pool: Executor,
             ranked.extend(promising)
         return complete
 
-    path = strategy.search_path(problem)
     starts = strategy.starts(problem, 0, strategy.seed_starts)
-    complete = run([(problem, s, path, strategy, refiner, None) for s in starts],
-                   [s.label for s in starts])
+    complete = run([(problem, s, strategy.search_path(problem, s), strategy, refiner, None)
+                    for s in starts], [s.label for s in starts])
     if not complete and strategy.retry_starts > 0:
         retry = replace(strategy, seed_max_iterations=math.ceil(
             RETRY_SEED_FACTOR * strategy.seed_iterations_for(problem)))
@@ -692,7 +716,7 @@ def search(problem, strategy: Strategy, refiner: str, pool: Executor,
             say(f"no start reached {problem.knots} knots; trying {len(more)} more starts "
                 f"({len(capped)} again) with seeds capped at "
                 f"{retry.seed_iterations_for(problem)} iterations")
-        run([(problem, s, retry.search_path(problem), retry, refiner, None) for s in more],
+        run([(problem, s, retry.search_path(problem, s), retry, refiner, None) for s in more],
             [s.label for s in more])
     retimed: set[str] = set()
     local = strategy.local_path(problem)

@@ -23,7 +23,8 @@ from drake_acrobot.strategy import (
 from drake_acrobot.swingup import SwingUpProblem, plan_swingup
 
 PROBLEM = SwingUpProblem(default_params(2), knots=41, duration=4.0)
-SCRIPTED = dict(mesh_tolerance=None, workers=1, windings=(0,))  # the flow alone, plain labels
+SCRIPTED = dict(mesh_tolerance=None, workers=1, windings=(0,),  # the flow alone, plain labels
+                duration_continuation=None)
 
 
 class Script:
@@ -186,7 +187,8 @@ def test_only_promising_optima_are_ranked(monkeypatch):
 
     monkeypatch.setattr(strategy_module, "_mesh", mesh)
     plan = plan_swingup(PROBLEM, solver="snopt", strategy=Strategy(
-        seed_starts=5, rank_candidates=3, local_rounds=0, workers=1, windings=(0,)))
+        seed_starts=5, rank_candidates=3, local_rounds=0, workers=1, windings=(0,),
+        duration_continuation=None))
     assert RANK_RATIO == 2.0
     assert ranked[:3] == ["start 1", "start 2", "start 3"]  # <= 2 x 50, at most 3
     assert [o["found_by"] for o in plan.optima] == ["start 1", "start 2", "start 3"]
@@ -198,7 +200,7 @@ def test_the_plan_depends_on_the_starts_alone(monkeypatch, how):
     table = {1: full_path(70.0), 2: full_path(50.0), 3: full_path(60.0), 4: full_path(50.0)}
     Script(monkeypatch, by_start(table))
     strategy = Strategy(seed_starts=4, local_rounds=0, mesh_tolerance=None, windings=(0,),
-                        workers=2 if how == "two workers" else 1)
+                        duration_continuation=None, workers=2 if how == "two workers" else 1)
     kwargs = {}
     if how == "a caller's executor":
         kwargs["executor"] = ThreadPoolExecutor(2)
@@ -272,6 +274,14 @@ def test_knot_schedule():
     assert knot_schedule(11, 30) == [11, 21, 30]
     assert knot_schedule(11, 11) == [11]
     assert knot_schedule(11, 7) == [7]
+
+
+def test_every_other_pair_of_starts_leaves_a_fixed_duration_free_at_first():
+    starts = Strategy().starts(PROBLEM, 0, 8)
+    assert [s.free for s in starts] == [False, False, True, True] * 2
+    free = Strategy().search_path(PROBLEM, starts[2])
+    assert [s.free_duration for s in free] == [(0.5, 1.0)] * 3 + [None]
+    assert all(s.free_duration is None for s in Strategy().search_path(PROBLEM, starts[0]))
 
 
 def test_a_free_duration_spreads_the_starts_over_its_interval():

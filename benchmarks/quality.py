@@ -1,0 +1,128 @@
+"""Quality: the package's default plans against a deep reference search of our own.
+
+For each problem, in one run:
+
+* the default plan (``plan_swingup`` with the default strategy): its effort, the exact
+  integral of u^T u over its knots' first-order-hold input (what ``trajectory.csv`` gives),
+  its worst segment error, and its wall time;
+* the deep reference: ``plan_swingup`` with ``DEEP`` (48 starts, every promising optimum
+  ranked, up to four rounds of local search from four optima, up to six polished);
+* both plans' *accurate* costs: each one re-solved on a fine uniform grid (8 times the
+  segments, warm-started, IPOPT), whose every segment integrated on its own lands within
+  1e-3 of the next knot (the column ``acc err``; an accurate optimum of the same basin).
+
+The reference cost is the cheaper accurate cost of the two (the best known); the ratio is
+the default plan's accurate cost over it, and "within" says whether it is within 1 %.
+
+Problems: the note's 2-link acrobot at 4 s and 6 s and with a free duration of 2-6 s, the
+3-link at 4 s (``--links 3``), and ``--random`` other 2-link acrobots (seeded masses 0.5-2 kg,
+lengths 0.5-1.5 m, torque limits 6-15 N*m, their default duration and knots).
+
+    python benchmarks/quality.py --random 20          # about half an hour on 2 cores
+    python benchmarks/quality.py --only default --links 3
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+from dataclasses import replace
+
+import numpy as np
+
+from drake_acrobot import AcrobotParams, default_params
+from drake_acrobot.accuracy import effort_integral, knot_integration_errors
+from drake_acrobot.solvers import solve_program
+from drake_acrobot.strategy import Strategy
+from drake_acrobot.swingup import SwingUpProblem, plan_swingup
+from drake_acrobot.transcription import HermiteSimpson, hermite_trajectories
+
+DEEP = Strategy(seed_starts=48, rank_candidates=12, local_rounds=4, local_optima=4,
+                polish_candidates=6)
+FINE = 8  # the fine grid's segments per segment of the problem's
+ACCURATE = 1e-3  # rad, rad/s: a fine-grid plan whose every segment lands within this
+
+
+def accurate_cost(problem, plan) -> tuple[float, float]:
+    """(effort, worst segment error) of ``plan`` re-solved on the fine grid, its duration
+    fixed at the plan's."""
+    fixed = replace(problem, duration=plan.duration_s, min_duration=None, max_duration=None,
+                    duration_weight=0.0)
+    knots = FINE * (plan.knots - 1) + 1
+    program = HermiteSimpson(fixed, knots)
+    program.set_initial_trajectory(*hermite_trajectories(problem.params, plan.t, plan.x, plan.u))
+    out = solve_program(program.prog, "ipopt", max_iterations=1000, tolerance=1e-9,
+                        warm_start=True)
+    t, x, u = program.samples(out.result)
+    if not out.success:
+        return float("nan"), float("inf")
+    return effort_integral(t, u), float(np.max(knot_integration_errors(problem.params, t, x, u)))
+
+
+def problems(links: int, random: int, seed: int):
+    """(name, problem) of every row."""
+    rows = []
+    if links == 2:
+        p = default_params(2)
+        rows += [("2-link 4 s", SwingUpProblem(p)),
+                 ("2-link 6 s", SwingUpProblem(p, duration=6.0)),
+                 ("2-link free 2-6 s", SwingUpProblem(p, duration=None, min_duration=2.0,
+                                                      max_duration=6.0))]
+    else:
+        rows.append((f"{links}-link 4 s", SwingUpProblem(default_params(links))))
+    rng = np.random.default_rng(seed)
+    for k in range(random):
+        p = AcrobotParams(masses=tuple(rng.uniform(0.5, 2.0, 2).round(2)),
+                          lengths=tuple(rng.uniform(0.5, 1.5, 2).round(2)),
+                          torque_limit=float(rng.uniform(6.0, 15.0).round(1)))
+        rows.append((f"random {k + 1} m={p.masses} l={p.lengths} |u|<={p.torque_limit[0]:g}",
+                     SwingUpProblem(p)))
+    return rows
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--links", type=int, default=2)
+    parser.add_argument("--random", type=int, default=0)
+    parser.add_argument("--seed", type=int, default=7)
+    parser.add_argument("--only", choices=["default", "random"], help="only these rows")
+    args = parser.parse_args(argv)
+    rows = problems(args.links, args.random, args.seed)
+    if args.only == "default":
+        rows = [r for r in rows if not r[0].startswith("random")]
+    elif args.only == "random":
+        rows = [r for r in rows if r[0].startswith("random")]
+    print(f"{'problem':<44} {'knots':>5} | {'T s':>5} {'effort':>8} {'worst':>7} {'wall s':>6} | "
+          f"{'acc':>8} {'acc err':>7} | {'ref':>8} {'ref T':>5} {'acc err':>7} {'wall s':>6} | "
+          f"{'ratio':>6} within")
+    ratios = []
+    for name, problem in rows:
+        begin = time.perf_counter()
+        plan = plan_swingup(problem)
+        wall = time.perf_counter() - begin
+        begin = time.perf_counter()
+        deep = plan_swingup(problem, strategy=DEEP)
+        deep_wall = time.perf_counter() - begin
+        if not (plan.success and deep.success):
+            print(f"{name:<44} {problem.knots:>5} | default {plan.status[:40]} / deep "
+                  f"{deep.status[:40]}", flush=True)
+            continue
+        ours, ours_err = accurate_cost(problem, plan)
+        ref, ref_err = accurate_cost(problem, deep)
+        best = min(ours, ref)
+        ratio = ours / best
+        ratios.append(ratio)
+        print(f"{name:<44} {problem.knots:>5} | {plan.duration_s:>5.2f} {plan.effort:>8.3f} "
+              f"{plan.knot_integration_error:>7.1e} {wall:>6.1f} | {ours:>8.3f} {ours_err:>7.1e} "
+              f"| {ref:>8.3f} {deep.duration_s:>5.2f} {ref_err:>7.1e} {deep_wall:>6.1f} | "
+              f"{ratio:>6.3f} {'yes' if ratio <= 1.01 else 'NO'}", flush=True)
+    if ratios:
+        within = sum(r <= 1.01 for r in ratios)
+        print(f"# within 1 % of the best known: {within}/{len(ratios)}; median ratio "
+              f"{statistics.median(ratios):.4f}; worst {max(ratios):.4f}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
