@@ -17,6 +17,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from .chains import REFERENCE_CHAINS
 from .errors import AcrobotError
 from .params import (
     DEFAULT_MESH_TOLERANCE,
@@ -76,6 +77,8 @@ def add_model_arguments(p: argparse.ArgumentParser, *, torque_default: float | N
     p.add_argument("--urdf", help="read the chain from this URDF instead: every link's mass, "
                                   "centre of mass and inertia, the joints' axes and damping, "
                                   "the actuators and their effort limits (or refuse it)")
+    p.add_argument("--chain", choices=REFERENCE_CHAINS,
+                   help="one of the reference chains shipped under urdf/ (read from its file)")
     p.add_argument("--masses", type=float, nargs="+", help="link masses, kg (default all 1)")
     p.add_argument("--lengths", type=float, nargs="+",
                    help="link lengths, joint to joint, m (default all 1)")
@@ -109,6 +112,12 @@ def _torque_limit(values: list | None):
 
 def params_from_args(args) -> AcrobotParams:
     """Build (and so validate) the parameters named on the command line."""
+    if getattr(args, "chain", None):
+        if getattr(args, "urdf", None):
+            raise AcrobotError("give --chain or --urdf, not both")
+        from .chains import shipped_urdf_path
+
+        args.urdf = str(shipped_urdf_path(args.chain))
     if getattr(args, "urdf", None):
         return params_from_urdf_args(args)
     n = args.links = args.links or 2
@@ -330,6 +339,29 @@ def _add_out_arguments(p: argparse.ArgumentParser) -> None:
                         "those of the same names, every other file stays")
 
 
+def cmd_robustness(args) -> int:
+    from .pipeline import run_robustness
+    from .robustness import Protocol
+
+    params = params_from_args(args)
+    protocol = Protocol(values=args.values, repetitions=args.repetitions,
+                        perturbations=args.perturbations, seed=args.seed)
+    if args.workers is not None and not 0 <= args.workers <= 256:
+        raise AcrobotError(f"--workers must be from 0 to 256, got {args.workers}")
+    from .strategy import QUICK
+
+    run = run_robustness(params, args.controller, args.out, protocol=protocol,
+                         criteria=args.criteria, scheduler=args.scheduler,
+                         workers=args.workers, force=args.force, progress=progress,
+                         strategy=QUICK if args.quick else None)
+    s = run.scores
+    progress("scores: " + ", ".join(f"{c} {v['score']:.3f}" for c, v in s["criteria"].items())
+             + f"; overall {s['overall']:.3f}")
+    print(_json({"out": str(run.out), "resumed": run.resumed, "overall": s["overall"],
+                 **{c: v["score"] for c, v in s["criteria"].items()}}))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="drake-acrobot", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -401,6 +433,36 @@ def build_parser() -> argparse.ArgumentParser:
                    help="with --track: |wrapped state error| counted as upright (default "
                         f"{DEFAULT_UPRIGHT_TOLERANCE:g})")
     p.set_defaults(func=cmd_swingup)
+
+    from .controllers import CONTROLLERS
+    from .robustness import CRITERIA
+
+    p = sub.add_parser("robustness", help="score a controller on the double_pendulum project's "
+                                          "robustness protocol (a Dask sweep)")
+    add_model_arguments(p, torque_default=DEFAULT_TORQUE_LIMIT)
+    p.add_argument("--controller", default="tvlqr", choices=CONTROLLERS,
+                   help="the controller to score (default tvlqr)")
+    p.add_argument("--criteria", nargs="+", choices=CRITERIA,
+                   help="criteria to run (default all six)")
+    p.add_argument("--values", type=int, default=21,
+                   help="points per swept range (default 21, the protocol's)")
+    p.add_argument("--repetitions", type=int, default=10,
+                   help="runs per noise level (default 10)")
+    p.add_argument("--perturbations", type=int, default=50,
+                   help="perturbation profiles (default 50)")
+    p.add_argument("--seed", type=int, default=0, help="of every random draw (default 0)")
+    p.add_argument("--scheduler", help="address of an existing Dask scheduler "
+                                       "(default: an embedded cluster, a process per core)")
+    p.add_argument("--workers", type=int,
+                   help="embedded cluster's processes (default one per core; 0: no Dask)")
+    p.add_argument("--out", required=True,
+                   help="output folder; each case is kept in it as it finishes, and the same "
+                        "command on it resumes an interrupted sweep")
+    p.add_argument("--force", action="store_true",
+                   help="write into a folder that holds other files (they are kept)")
+    p.add_argument("--quick", action="store_true",
+                   help="plan the controller's nominal swing-up with the quick strategy")
+    p.set_defaults(func=cmd_robustness)
     return parser
 
 

@@ -39,6 +39,20 @@ def actuation_matrix(params: AcrobotParams) -> np.ndarray:
     return b
 
 
+def chain_terms(masses, lengths, com, inertias) -> tuple[np.ndarray, np.ndarray]:
+    """(L, h) of a chain: ``L_ab = sum_k m_k r_ak r_bk + delta_ab I_a`` (kg*m^2) with
+    ``r_ak = l_a`` for ``a < k`` and ``com_a`` for ``a = k``, and the first moments about each
+    joint ``h_a = m_a com_a + l_a * (mass beyond a)`` (kg*m). Arrays in, arrays out: no
+    validation (the robustness protocol varies parameters past what a URDF may say)."""
+    m, lengths, com = (np.asarray(a, dtype=float) for a in (masses, lengths, com))
+    n = len(m)
+    beyond = np.r_[np.cumsum(m[::-1])[::-1][1:], 0.0]  # mass of the links after each
+    h = m * com + lengths * beyond
+    lever = np.where(np.arange(n)[:, None] < np.arange(n)[None, :], lengths[:, None], 0.0)
+    lever[np.diag_indices(n)] = com  # r_ak: (link a, body k)
+    return (lever * m) @ lever.T + np.diag(np.asarray(inertias, dtype=float)), h
+
+
 class ChainDynamics:
     """``f(x, u)``, its derivatives and the manipulator terms of a chain, for batches of points.
 
@@ -50,13 +64,7 @@ class ChainDynamics:
         self.params = params
         n = self.n = params.n_links
         self.nu = params.n_inputs
-        m, lengths, com = (np.asarray(a, dtype=float)
-                           for a in (params.masses, params.lengths, params.com))
-        beyond = np.r_[np.cumsum(m[::-1])[::-1][1:], 0.0]  # mass of the links after each
-        self.h = m * com + lengths * beyond  # first moments about each joint, kg*m
-        lever = np.where(np.arange(n)[:, None] < np.arange(n)[None, :], lengths[:, None], 0.0)
-        lever[np.diag_indices(n)] = com  # r_ak: (link a, body k)
-        self.L = (lever * m) @ lever.T + np.diag(params.inertias)
+        self.L, self.h = chain_terms(params.masses, params.lengths, params.com, params.inertias)
         self.g = -params.gravity * self.h
         sigma = -np.asarray(params.axes, dtype=float)
         self.T = np.tril(np.ones((n, n))) * sigma  # theta = T q

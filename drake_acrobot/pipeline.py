@@ -92,3 +92,76 @@ def _run(problem, solver, strategy, folder, track, extra_time, upright_tolerance
         written = export_swingup(plan, folder, replays=replays, replay_reports=reports,
                                  animation=animation, progress=say)
     return SwingUpRun(plan, replays, reports, written)
+
+
+@dataclass(frozen=True)
+class RobustnessRun:
+    """A finished robustness sweep: every case's outcome, the scores, where they were written,
+    and whether the sweep picked up an interrupted one."""
+
+    results: list
+    scores: dict
+    out: Path
+    resumed: bool
+    controller_info: dict = field(default_factory=dict)
+
+
+def run_robustness(params, controller: str, out, *, protocol=None, criteria=None,
+                   scheduler: str | None = None, workers: int | None = None,
+                   force: bool = False, progress: Callable[[str], None] | None = None,
+                   bar: bool = True, strategy: Strategy | None = None) -> RobustnessRun:
+    """The robustness protocol (:mod:`drake_acrobot.robustness`) for ``controller`` on
+    ``params``, every case a Dask task (:func:`drake_acrobot.sweep.run_sweep`), kept in
+    ``out/cases.jsonl`` as it finishes; then ``scores.json``, ``cases.csv``, ``scores.png``
+    and ``criteria.png``. Run again on the same ``out``, an interrupted sweep resumes (the
+    controller is designed only if a case is left to run). ``strategy``: how the controller's
+    nominal swing-up is planned (default: the package's default strategy)."""
+    from .controllers import make_controller
+    from .render import LEADERBOARD_V2, save_robustness_plots
+    from .results import SweepFolder, write_csv_rows, write_json
+    from .robustness import CRITERIA, Protocol, case_task, protocol_cases, scores
+    from .sweep import run_sweep
+
+    say = progress or (lambda _m: None)
+    protocol = protocol or Protocol()
+    criteria = tuple(CRITERIA if criteria is None else criteria)
+    cases = protocol_cases(params, protocol, criteria)  # checks the criteria first
+    identity = {"params": params.to_dict(), "controller": controller,
+                "protocol": vars(protocol),
+                "strategy": "default" if strategy is None else repr(strategy)}
+    folder = SweepFolder(out, identity, force=force)
+    from .sweep import read_store
+
+    left = len({c.key for c in cases} - set(read_store(folder.store)))
+    if folder.resumed:
+        say(f"resuming the sweep in {folder.path}: {len(cases) - left} of {len(cases)} cases "
+            "kept already")
+    law = None
+    if left:
+        plan = None
+        if strategy is not None:
+            from .swingup import SwingUpProblem, plan_swingup
+
+            say(f"planning the nominal swing-up for the {controller} controller")
+            plan = plan_swingup(SwingUpProblem(params), strategy=strategy)
+        law = make_controller(controller, params, dt=protocol.dt, plan=plan, progress=say)
+    say(f"{len(cases)} cases of {', '.join(criteria)}, each {protocol.t_final:g} s at "
+        f"{protocol.dt * 1e3:g} ms steps")
+    results = run_sweep(cases, case_task, store=folder.store, scheduler=scheduler,
+                        workers=workers, progress=bar, shared=(params, law, protocol))
+    summary = scores(results, criteria)
+    leaderboard = LEADERBOARD_V2 if _is_dfki(params) else None
+    with folder.finish() as tmp:
+        write_json(tmp / "scores.json", {**summary, "controller": controller,
+                                         "params": params.to_dict(), "protocol": vars(protocol),
+                                         "cases": results})
+        write_csv_rows(tmp / "cases.csv", results)
+        save_robustness_plots(results, summary, tmp, leaderboard=leaderboard,
+                              title=f"{controller} on the {params.n_links}-link chain")
+    return RobustnessRun(results, summary, folder.path, folder.resumed)
+
+
+def _is_dfki(params) -> bool:
+    from .chains import dfki_acrobot
+
+    return params == dfki_acrobot()

@@ -231,3 +231,72 @@ def chain_reach(params: AcrobotParams) -> float:
     from .urdf import mass_radius
 
     return reach + mass_radius(params)
+
+
+LEADERBOARD_V2 = {"History SAC": 0.751, "AR-EAPO": 0.727, "EvolSAC": 0.687, "TVLQR (DFKI)": 0.607,
+                  "iLQR MPC": 0.343}
+"""The DFKI robustness leaderboard's overall scores (acrobot, v2), for reference lines."""
+
+
+def save_robustness_plots(results, summary: dict, folder: str | Path, *, title: str = "",
+                          leaderboard: dict | None = None) -> list[Path]:
+    """``scores.png`` (a bar per criterion and the overall score, the leaderboard's overall
+    scores as lines where given) and ``criteria.png`` (success against the swept value, a panel
+    per criterion; the model criterion as a grid of parameters by value)."""
+    folder = Path(folder)
+    criteria = list(summary["criteria"])
+    fig, ax = plt.subplots(figsize=(8, 4))
+    names = criteria + ["overall"]
+    values = [summary["criteria"][c]["score"] for c in criteria] + [summary["overall"]]
+    ax.bar(range(len(names)), values, color=["C0"] * len(criteria) + ["C3"])
+    for k, v in enumerate(values):
+        ax.text(k, v + 0.01, f"{v:.3f}", ha="center", fontsize=8)
+    for k, (label, score) in enumerate((leaderboard or {}).items()):
+        ax.axhline(score, color=f"C{k + 4}", lw=0.8, ls="--", label=f"{label} {score:.3f}")
+    ax.set_xticks(range(len(names)), [n.replace("_", "\n") for n in names], fontsize=8)
+    ax.set_ylim(0, 1.08)
+    ax.set_ylabel("score (success fraction)")
+    ax.set_title(title or "robustness scores", fontsize=9)
+    if leaderboard:
+        ax.legend(fontsize=7, loc="lower right")
+    fig.tight_layout()
+    scores_png = folder / "scores.png"
+    fig.savefig(scores_png, dpi=100)
+    plt.close(fig)
+
+    fig, axes = plt.subplots(2, 3, figsize=(13, 7))
+    for ax, criterion in zip(axes.ravel(), list(criteria) + [None] * 6, strict=False):
+        if criterion is None:
+            ax.axis("off")
+            continue
+        rows = [r for r in results if r["criterion"] == criterion]
+        if criterion == "model":
+            params = list(dict.fromkeys(r["name"] for r in rows))
+            width = max(r["index"] for r in rows) + 1
+            grid = np.full((len(params), width), np.nan)
+            for r in rows:
+                grid[params.index(r["name"]), r["index"]] = r["success"]
+            ax.imshow(grid, cmap="RdYlGn", vmin=0, vmax=1, aspect="auto")
+            ax.set_yticks(range(len(params)), params, fontsize=7)
+            ax.set_xlabel("value index (low to high)")
+        else:
+            levels = {}
+            for r in rows:
+                levels.setdefault(r["value"], []).append(r["success"])
+            xs = sorted(levels)
+            ax.plot(xs, [np.mean(levels[x]) for x in xs], "o-", ms=3)
+            ax.set_ylim(-0.05, 1.05)
+            ax.set_xlabel({"measurement_noise": "speed noise sigma (rad/s)",
+                           "u_noise": "torque noise sigma (N*m)",
+                           "u_responsiveness": "torque response k",
+                           "delay": "delay (s)", "perturbation": "profile"}.get(criterion,
+                                                                                  criterion))
+            ax.set_ylabel("success fraction")
+        score = summary["criteria"][criterion]["score"]
+        ax.set_title(f"{criterion}: {score:.3f}", fontsize=9)
+    fig.suptitle(title, fontsize=9)
+    fig.tight_layout()
+    criteria_png = folder / "criteria.png"
+    fig.savefig(criteria_png, dpi=100)
+    plt.close(fig)
+    return [scores_png, criteria_png]

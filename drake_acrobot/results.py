@@ -222,6 +222,85 @@ def atomic_output_dir(out: str | os.PathLike | OutputFolder, *, force: bool = Fa
     folder.commit()
 
 
+SWEEP = "sweep.json"
+STORE = "cases.jsonl"
+
+
+class SweepFolder:
+    """The output folder of a resumable sweep: made (or found) at once, so that every case's
+    result can be kept in it as it arrives (``store``, JSON lines); the sweep's other files go
+    in whole at the end (:meth:`finish`). ``identity`` (plain JSON: the chain, the controller,
+    the protocol) is kept in ``sweep.json``: the same command on the same folder resumes the
+    sweep; a folder holding another sweep, another command's output or a user's files is
+    refused (the last unless ``force``)."""
+
+    def __init__(self, out: str | os.PathLike, identity: dict, *, force: bool = False,
+                 option: str = "--out"):
+        text = os.fspath(out)
+        if not text.strip():
+            raise OutputError(f"{option} must name a folder, got an empty path")
+        self.path = Path(os.path.abspath(text))
+        identity = json.loads(json.dumps(_jsonable(identity)))
+        try:
+            self.resumed = self._open(identity, force, option, text)
+        except OSError as err:
+            raise OutputError(f"cannot write {option} {_short(text)}: {err.strerror or err}"
+                              ) from None
+
+    def _open(self, identity, force, option, shown) -> bool:
+        path = self.path
+        if path.exists() and not path.is_dir():
+            raise OutputError(f"{option} {shown} exists and is not a folder")
+        if path.is_dir() and any(path.iterdir()):
+            foreign = _foreign(path)
+            if (path / SWEEP).exists() and not foreign:
+                if json.loads((path / SWEEP).read_text()) != identity:
+                    raise OutputError(f"{option} {shown} holds a sweep of another chain, "
+                                      "controller or protocol; choose a new folder")
+                return True
+            if not foreign:
+                raise OutputError(f"{option} {shown} holds an earlier drake-acrobot output of "
+                                  "another command; choose a new folder")
+            if not force:
+                raise OutputError(f"{option} {shown} holds files that are not an earlier "
+                                  f"drake-acrobot output ({foreign[0]!r}); choose a new "
+                                  "folder, or pass --force to write into it (its other files "
+                                  "are kept)")
+        path.mkdir(parents=True, exist_ok=True)
+        (path / SWEEP).write_text(json.dumps(identity, indent=2) + "\n")
+        self._mark(incomplete=True)
+        return False
+
+    @property
+    def store(self) -> Path:
+        return self.path / STORE
+
+    def _mark(self, incomplete: bool, files: Sequence[str] = ()) -> None:
+        listed = {SWEEP, STORE, *files}
+        old = self.path / MARKER
+        if old.exists():
+            with contextlib.suppress(OSError, ValueError, KeyError, TypeError):
+                listed |= set(json.loads(old.read_text())["files"])
+        marker = {"tool": "drake-acrobot", "files": sorted(listed), "incomplete": incomplete}
+        tmp = self.path / f".{MARKER}.tmp"
+        tmp.write_text(json.dumps(marker) + "\n")
+        os.replace(tmp, old)
+
+    @contextlib.contextmanager
+    def finish(self) -> Iterator[Path]:
+        """Yield a temporary folder inside the sweep's; its files are moved in, each whole,
+        when the block ends without error, and the sweep is marked complete."""
+        tmp = Path(tempfile.mkdtemp(prefix=".finish.tmp-", dir=self.path))
+        try:
+            yield tmp
+            names = sorted(p.name for p in tmp.iterdir())
+            for name in names:
+                os.replace(tmp / name, self.path / name)
+            self._mark(incomplete=False, files=names)
+        finally:
+            shutil.rmtree(tmp, ignore_errors=True)
+
+
 def state_header(n_links: int, actuated_joints: Sequence[int] = ()) -> list[str]:
     """``t, q1..qn, v1..vn, u<j>..`` column names."""
     cols = ["t"] + [f"q{i}" for i in range(1, n_links + 1)]
@@ -250,6 +329,20 @@ def _jsonable(value):
     if isinstance(value, float) and not math.isfinite(value):
         return None  # JSON has no NaN/inf
     return value
+
+
+def write_csv_rows(path: Path, rows: Sequence[dict]) -> Path:
+    """Write dicts as CSV, a column per key of the first (lists joined by spaces)."""
+    import csv
+
+    columns = list(rows[0]) if rows else []
+    with open(path, "w", newline="", encoding="utf-8") as out:
+        writer = csv.writer(out)
+        writer.writerow(columns)
+        for row in rows:
+            writer.writerow([" ".join(f"{v:.6g}" for v in row[c]) if isinstance(row[c], list)
+                             else row[c] for c in columns])
+    return path
 
 
 def write_json(path: Path, data: dict) -> Path:
