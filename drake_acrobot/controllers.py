@@ -10,6 +10,11 @@ trajectories sampled on the protocol's time grid), so a sweep ships it to its wo
   (:mod:`drake_acrobot.control`): the closed loop of ``swingup --track``.
 * ``tvlqr-filtered``: the same, seeing the speeds through a first-order low-pass filter (time
   constant ``FILTER_TAU`` of the chain's pendulum time), against measurement noise.
+* ``energy``: no plan: Spong's swing-up (energy shaping, the elbow held straight by partial
+  feedback linearization on the nominal model) until the state enters the LQR's region at the
+  upright, then LQR; back to swinging if it leaves. The speeds it uses are backward
+  differences of the measured angles. For 2-link acrobots with an actuated elbow; it also
+  swings up again after a perturbation throws the chain down, which tracking cannot.
 * ``mpc``: re-plans from the measured state at ``MPC_RATE_HZ``: the remaining swing-up solved
   again (the NumPy Hermite-Simpson transcription, warm-started from the last plan, on
   ``MPC_KNOTS`` knots), tracked by the TVLQR gains of the original plan in between; each
@@ -26,10 +31,18 @@ import numpy as np
 from .errors import ProblemError
 from .params import AcrobotParams, upright_state
 
-CONTROLLERS = ("tvlqr", "tvlqr-filtered", "mpc")
+CONTROLLERS = ("tvlqr", "tvlqr-filtered", "energy", "mpc")
+PLANNED = ("tvlqr", "tvlqr-filtered", "mpc")  # the controllers that track a swing-up plan
 FILTER_TAU = 0.01  # of the pendulum time (default_duration): 20 ms for the DFKI acrobot
 MPC_RATE_HZ = 20.0  # re-plans a second (of the chain's pendulum time scaled)
 MPC_KNOTS = 21
+# Energy shaping, for the DFKI acrobot, scaled to a chain by its pendulum time and torque
+# limit (docs/benchmarks.md has the measurements behind them).
+ENERGY_GAINS = {"k_e": 5.0, "k_p": 50.0, "k_d": 5.0}  # N*m/(J rad/s), 1/s^2, 1/s
+ENERGY_LQR_R = 10.0  # LQR weights diag(10, 10, 1, 1) on (q, v), this on u
+ENERGY_ENTER, ENERGY_LEAVE = 0.01, 0.02  # LQR region: x'Sx below this x the hanging state's
+DFKI_SWING = 7.647069865990195  # J: the DFKI acrobot's energy, upright over hanging
+ENERGY_KICK = 0.2  # rad: the elbow's first reference when at rest (no energy to shape yet)
 
 
 def _wrap(e: np.ndarray, n: int) -> np.ndarray:
@@ -168,12 +181,111 @@ class Replanning:
         return np.clip(u, -tr.limits, tr.limits)
 
 
+@dataclass
+class EnergyShaping:
+    """Spong's swing-up and LQR at the upright, for a 2-link acrobot driven at the elbow.
+
+    Swinging: ``u = (y + a2 h1) / a3 + h2 - k_e (E - E_up) v2``, with ``y = -k_p q2 - k_d v2``
+    (the elbow's acceleration; wrapped ``q2``), ``[a1 a2; a2 a3] = M^-1`` and
+    ``h = C v - tau_g + b v`` of the nominal model, ``E`` its energy and ``E_up`` the upright's
+    (J). Balancing: ``u = -K wrap(x - x_up)`` while ``x'Sx`` is below ``enter`` (then below
+    ``leave``). Speeds: backward differences of the measured angles between calls, where
+    ``difference`` (the measured speeds on the first call). Saturated at ``limits``."""
+
+    dynamics: object
+    K: np.ndarray
+    S: np.ndarray
+    x_up: np.ndarray
+    limits: np.ndarray
+    k_e: float
+    k_p: float
+    k_d: float
+    enter: float
+    leave: float
+    E_up: float
+    difference: bool = True
+    _balancing: bool = False
+    _last: tuple | None = field(default=None, repr=False)
+
+    def reset(self) -> None:
+        self._balancing, self._last = False, None
+
+    def _estimate(self, t: float, x: np.ndarray) -> np.ndarray:
+        if not self.difference:
+            return x
+        last, self._last = self._last, (t, x[:2].copy())
+        if last is not None and t > last[0]:
+            x = np.r_[x[:2], (x[:2] - last[1]) / (t - last[0])]
+        return x
+
+    def __call__(self, t: float, x) -> np.ndarray:
+        x = self._estimate(t, np.asarray(x, dtype=float))
+        e = _wrap(x - self.x_up, 2)
+        cost = float(e @ self.S @ e)
+        self._balancing = cost < (self.leave if self._balancing else self.enter)
+        if self._balancing:
+            return np.clip(-self.K @ e, -self.limits, self.limits)
+        d, q, v = self.dynamics, x[:2], x[2:]
+        h = d.bias_term(q, v) - d.gravity_torque(q) - d.damping_torque(v)
+        M_inv = np.linalg.inv(d.mass_matrix(q))
+        E = d.total_energy(x)
+        q2 = (q[1] + np.pi) % (2 * np.pi) - np.pi
+        reference = ENERGY_KICK if np.max(np.abs(v)) < 1e-9 and E < self.E_up else 0.0
+        y = -self.k_p * (q2 - reference) - self.k_d * v[1]
+        u = (y + M_inv[0, 1] * h[0]) / M_inv[1, 1] + h[1] - self.k_e * (E - self.E_up) * v[1]
+        return np.clip(np.array([u]), -self.limits, self.limits)
+
+
+def energy_shaping_for(params: AcrobotParams) -> EnergyShaping:
+    """The ``energy`` controller of ``params``: gains :data:`ENERGY_GAINS` scaled by the
+    chain's pendulum time ``s`` (:func:`~drake_acrobot.swingup.default_duration` over the
+    DFKI acrobot's 2 s) and torque limit ``c`` (over its 6 N*m): ``k_p / s^2``, ``k_d / s``,
+    ``k_e c s / e`` (``e``: the energy from hanging to upright over the DFKI acrobot's); LQR
+    with Q = diag(10, 10, s^2, s^2), R = :data:`ENERGY_LQR_R` / c^2.
+
+    Raises:
+        ProblemError: the chain is not a 2-link acrobot driven at the elbow.
+    """
+    from .control import design_balance
+    from .dynamics import ChainDynamics
+    from .robustness import Scales
+
+    check_controller("energy", params)
+    scales = Scales.of(params)
+    s, c = scales.time, scales.torque
+    dynamics = ChainDynamics(params)
+    x_up = upright_state(params)
+    swing = dynamics.total_energy(x_up) - dynamics.total_energy(np.zeros(4))
+    balance = design_balance(params, Q=np.diag([10.0, 10.0, s**2, s**2]),
+                             R=ENERGY_LQR_R / c**2 * np.eye(1))
+    hanging = np.array([np.pi, 0.0, 0.0, 0.0])
+    e_hang = float(hanging @ balance.S @ hanging)
+    g = ENERGY_GAINS
+    return EnergyShaping(
+        dynamics=dynamics, K=balance.K, S=balance.S, x_up=x_up,
+        limits=np.asarray(params.effort_limits), k_e=g["k_e"] * c * s / (swing / DFKI_SWING),
+        k_p=g["k_p"] / s**2, k_d=g["k_d"] / s, enter=ENERGY_ENTER * e_hang,
+        leave=ENERGY_LEAVE * e_hang, E_up=dynamics.total_energy(x_up))
+
+
+def check_controller(name: str, params: AcrobotParams) -> None:
+    """Raise :class:`ProblemError` (naming the problem) unless ``name`` is a controller that
+    applies to ``params``: before any work is done."""
+    if name not in CONTROLLERS:
+        raise ProblemError(f"unknown controller {name!r}; choose one of {', '.join(CONTROLLERS)}")
+    if name == "energy" and (params.n_links != 2 or tuple(params.actuated_joints) != (2,)):
+        raise ProblemError("the energy controller is for 2-link acrobots driven at the elbow "
+                           f"(this chain: {params.n_links} links, actuated joints "
+                           f"{list(params.actuated_joints)})")
+
+
 def make_controller(name: str, params: AcrobotParams, *, dt: float, plan=None,
                     progress=None):
     """The controller ``name`` (see :data:`CONTROLLERS`) designed on ``params`` (its plan:
     ``plan`` or the package's default swing-up, planned now)."""
-    if name not in CONTROLLERS:
-        raise ProblemError(f"unknown controller {name!r}; choose one of {', '.join(CONTROLLERS)}")
+    check_controller(name, params)
+    if name == "energy":
+        return energy_shaping_for(params)
     if plan is None:
         from .swingup import SwingUpProblem, plan_swingup
 
@@ -206,5 +318,6 @@ def solve_time_summary(times) -> dict:
             "count": len(times)}
 
 
-__all__ = ["CONTROLLERS", "Replanning", "Tracking", "control_period_s", "make_controller",
+__all__ = ["CONTROLLERS", "PLANNED", "EnergyShaping", "Replanning", "Tracking",
+           "check_controller", "control_period_s", "energy_shaping_for", "make_controller",
            "solve_time_summary", "tracking_for"]

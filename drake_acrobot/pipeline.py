@@ -116,13 +116,14 @@ def run_robustness(params, controller: str, out, *, protocol=None, criteria=None
     and ``criteria.png``. Run again on the same ``out``, an interrupted sweep resumes (the
     controller is designed only if a case is left to run). ``strategy``: how the controller's
     nominal swing-up is planned (default: the package's default strategy)."""
-    from .controllers import make_controller
+    from .controllers import PLANNED, check_controller, make_controller
     from .render import LEADERBOARD_V2, save_robustness_plots
     from .results import SweepFolder, write_csv_rows, write_json
     from .robustness import CRITERIA, Protocol, case_task, protocol_cases, scores
     from .sweep import run_sweep
 
     say = progress or (lambda _m: None)
+    check_controller(controller, params)
     protocol = protocol or Protocol()
     criteria = tuple(CRITERIA if criteria is None else criteria)
     cases = protocol_cases(params, protocol, criteria)  # checks the criteria first
@@ -139,7 +140,7 @@ def run_robustness(params, controller: str, out, *, protocol=None, criteria=None
     law = None
     if left:
         plan = None
-        if strategy is not None:
+        if strategy is not None and controller in PLANNED:
             from .swingup import SwingUpProblem, plan_swingup
 
             say(f"planning the nominal swing-up for the {controller} controller")

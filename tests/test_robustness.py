@@ -257,3 +257,57 @@ def test_the_robustness_command_writes_scores_and_pictures_and_resumes(capsys, t
     other = argv[:4] + ["tvlqr-filtered"] + argv[5:]
     assert main(other) == 2  # a sweep of another controller: refused
     assert "holds a sweep of another" in capsys.readouterr().err
+
+
+def test_the_energy_controller_holds_the_elbow_straight_by_feedback_linearization():
+    from drake_acrobot.controllers import energy_shaping_for
+
+    params = dfki_acrobot()
+    law = energy_shaping_for(params)
+    law.k_e, law.difference = 0.0, False  # the partial feedback linearization alone
+    law.limits = np.array([1e6])
+    rng = np.random.default_rng(3)
+    dynamics = ChainDynamics(params)
+    for _ in range(5):
+        x = np.r_[rng.uniform(-0.5, 0.5, 2), rng.uniform(-1, 1, 2)]  # far from upright
+        law.reset()
+        u = law(0.0, x)
+        vdot2 = dynamics.dynamics(x, u)[3]
+        assert vdot2 == pytest.approx(-law.k_p * x[1] - law.k_d * x[3], rel=1e-9, abs=1e-9)
+
+
+def test_the_energy_controller_sees_speeds_only_through_the_measured_angles():
+    from drake_acrobot.controllers import energy_shaping_for
+
+    law = energy_shaping_for(dfki_acrobot())
+    angles = [np.array([0.3, -0.2]), np.array([0.31, -0.21])]
+    outputs = []
+    for speeds in (np.zeros(2), np.array([5.0, -7.0])):  # the same angles, other speeds
+        law.reset()
+        law(0.0, np.r_[angles[0], 0.0, 0.0])
+        outputs.append(law(0.002, np.r_[angles[1], speeds]))
+    assert outputs[0] == pytest.approx(outputs[1], abs=0)
+
+
+def test_the_energy_controller_swings_the_dfki_acrobot_up_and_balances_it():
+    from drake_acrobot.controllers import make_controller
+
+    params = dfki_acrobot()
+    law = make_controller("energy", params, dt=0.002)
+    nominal = Case("model", "Ir", 0.0, 0, 0, 0)
+    out = run_case(params, law, nominal, Protocol(), trace=True)
+    assert out["success"], out["final_error"]
+    assert np.max(np.abs(out["applied"])) <= 6.0
+    error = np.abs((out["x"][:, 0] - np.pi + np.pi) % (2 * np.pi) - np.pi)
+    assert np.all(error[-500:] < 0.01)  # upright for the last second, not passing through
+
+
+@pytest.mark.parametrize("argv", [["--links", "3"], ["--links", "2", "--actuated", "1"]])
+def test_the_energy_controller_refuses_other_chains_before_any_work(capsys, tmp_path, argv):
+    from drake_acrobot.cli import main
+
+    out = tmp_path / "rb"
+    assert main(["robustness", *argv, "--controller", "energy", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "energy controller is for 2-link acrobots" in err and len(err.splitlines()) == 1
+    assert not out.exists() and list(tmp_path.iterdir()) == []
