@@ -401,7 +401,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--solver", default="auto", choices=SOLVER_NAMES, type=str.lower,
                    help="NLP solver (default auto: snopt, else ipopt, else nlopt)")
     p.add_argument("--knots", type=int,
-                   help="collocation knots, 3 to 401 (default 41 for 2 links, 81 for more)")
+                   help="collocation knots, 3 to 401 (default: 12 per second of the duration "
+                   "for 2 links, 20 for more, plus one: 49 and 81 at 4 s)")
     p.add_argument("--duration", type=float,
                    help="fixed duration, s, at most 60 (default 4 s * sqrt(mean link length / "
                         "1 m): 4 s for the note's chains)")

@@ -62,12 +62,12 @@ KNOTS_PER_SECOND = {2: 12, 3: 20}  # by link count; 20 for more than 3 links
 
 
 def default_knots(params: AcrobotParams, duration: float = DEFAULT_DURATION) -> int:
-    """Knots for a swing-up of ``duration`` s (a free one's longest): 10 per second of the
-    note's time scale for 2 links, 20 for more, plus one (41 and 81 knots for 4 s of 1 m
-    links; a chain of shorter links, with its shorter default duration, gets as many).
-    Measured with the default mesh tolerance: on 41 knots every segment of the 2-link's
-    4 s plans comes within 0.01, but at 6 s not (61 do); on 41 knots none of six 3-link
-    plans does (their two elbows flip fast), on 81 all six do."""
+    """Knots for a swing-up of ``duration`` s (a free one's longest): ``KNOTS_PER_SECOND`` of
+    the note's time scale (12 for 2 links, 20 for more), plus one (49 and 81 knots for 4 s of
+    1 m links, 73 for the 2-link at 6 s; a chain of shorter links, with its shorter default
+    duration, gets as many). Measured with the default mesh tolerance (docs/benchmarks.md):
+    on 41 knots the cheapest 2-link optima at 4 s and 6 s do not all come within 0.01 (their
+    elbow turns a revolution fast); on 41 knots none of six 3-link plans does, on 81 all do."""
     per = KNOTS_PER_SECOND.get(params.n_links, 20)
     scaled = duration / default_duration(params) * DEFAULT_DURATION
     return min(MAX_KNOTS, max(11, round(per * scaled) + 1))
@@ -87,7 +87,7 @@ class SwingUpProblem:
 
     Attributes:
         params: the chain; ``params.torque_limit`` bounds each input (None: no bound).
-        knots: collocation knots (3 to 401); None: :func:`default_knots` (41 for 2 links, 81
+        knots: collocation knots (3 to 401); None: :func:`default_knots` (49 for 2 links, 81
             for more, at 4 s of 1 m links; in proportion to the duration).
         duration: fixed duration T; None: free T in [min_duration, max_duration] if both are
             given, else :func:`default_duration` (4 s for the note's chains).
