@@ -3,6 +3,8 @@ solver fails or converges in so many iterations)."""
 
 from __future__ import annotations
 
+import multiprocessing
+import threading
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
@@ -199,6 +201,9 @@ def test_only_promising_optima_are_ranked(monkeypatch):
 def test_the_plan_depends_on_the_starts_alone(monkeypatch, how):
     table = {1: full_path(70.0), 2: full_path(50.0), 3: full_path(60.0), 4: full_path(50.0)}
     Script(monkeypatch, by_start(table))
+    # the script lives in this process's memory: only a forked worker inherits it (with an
+    # idle thread left by an earlier test, e.g. Dask's, the pool would use a forkserver)
+    monkeypatch.setattr(strategy_module, "_context", lambda: multiprocessing.get_context("fork"))
     strategy = Strategy(seed_starts=4, local_rounds=0, mesh_tolerance=None, windings=(0,),
                         duration_continuation=None, workers=2 if how == "two workers" else 1)
     kwargs = {}
@@ -208,6 +213,20 @@ def test_the_plan_depends_on_the_starts_alone(monkeypatch, how):
     # start 2 and 4 tie at 50: the earlier start wins, whatever finished first
     assert [o["found_by"] for o in plan.optima] == ["start 2", "start 3", "start 1"]
     assert plan.optima[0]["chosen"] and plan.cost == 50.0
+
+
+def test_workers_fork_only_while_no_other_thread_runs():
+    """A forked child gets the calling thread alone, and any lock another thread held stays
+    locked in it: with another thread running, workers start from a forkserver."""
+    assert strategy_module._context().get_start_method() in ("fork", "forkserver")
+    stop = threading.Event()
+    other = threading.Thread(target=stop.wait)
+    other.start()
+    try:
+        assert strategy_module._context().get_start_method() == "forkserver"
+    finally:
+        stop.set()
+        other.join()
 
 
 def test_a_callers_executor_is_used_and_left_running():
