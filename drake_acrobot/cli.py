@@ -357,8 +357,15 @@ def cmd_robustness(args) -> int:
     s = run.scores
     progress("scores: " + ", ".join(f"{c} {v['score']:.3f}" for c, v in s["criteria"].items())
              + f"; overall {s['overall']:.3f}")
+    timing = {}
+    if "solves" in s:
+        t = s["solves"]
+        progress(f"re-plans: median {t['median_of_case_medians_s'] * 1e3:.1f} ms, worst "
+                 f"{t['max_s'] * 1e3:.1f} ms against a {t['control_period_s'] * 1e3:.0f} ms "
+                 f"period; {t['over_period']} of {t['count']} took longer (not real-time)")
+        timing = {"solves": t}
     print(_json({"out": str(run.out), "resumed": run.resumed, "overall": s["overall"],
-                 **{c: v["score"] for c, v in s["criteria"].items()}}))
+                 **{c: v["score"] for c, v in s["criteria"].items()}, **timing}))
     return 0
 
 

@@ -40,7 +40,7 @@ MPC_KNOTS = 21
 # limit (docs/benchmarks.md has the measurements behind them).
 ENERGY_GAINS = {"k_e": 5.0, "k_p": 50.0, "k_d": 5.0}  # N*m/(J rad/s), 1/s^2, 1/s
 ENERGY_LQR_R = 10.0  # LQR weights diag(10, 10, 1, 1) on (q, v), this on u
-ENERGY_ENTER, ENERGY_LEAVE = 0.01, 0.02  # LQR region: x'Sx below this x the hanging state's
+ENERGY_ENTER, ENERGY_LEAVE = 0.003, 0.02  # LQR region: x'Sx below this x the hanging state's
 DFKI_SWING = 7.647069865990195  # J: the DFKI acrobot's energy, upright over hanging
 ENERGY_KICK = 0.2  # rad: the elbow's first reference when at rest (no energy to shape yet)
 
@@ -132,6 +132,7 @@ class Replanning:
 
     def reset(self) -> None:
         self._plan, self._next = None, 0.0
+        self.solve_times = []
         self.tracking.reset()
 
     def _replan(self, t: float, x: np.ndarray) -> None:
@@ -211,6 +212,9 @@ class EnergyShaping:
         self._balancing, self._last = False, None
 
     def _estimate(self, t: float, x: np.ndarray) -> np.ndarray:
+        """x with its speeds replaced by the backward difference of the last two measured
+        angles (on the first call, the measured speeds). A second-order difference scored
+        lower on the protocol (0.721 against 0.739 overall, DFKI acrobot)."""
         if not self.difference:
             return x
         last, self._last = self._last, (t, x[:2].copy())
@@ -310,12 +314,17 @@ def control_period_s(controller) -> float | None:
     return getattr(controller, "period", None)
 
 
-def solve_time_summary(times) -> dict:
-    """Median and worst solve times (s) of a re-planning controller's record."""
-    if not times:
+def solve_time_summary(times, period: float | None = None) -> dict:
+    """Median and worst solve times (s) of a re-planning controller's record, and with its
+    control ``period`` (s), how many solves took longer than it (not real-time there)."""
+    if not len(times):
         return {}
-    return {"median_s": float(np.median(times)), "max_s": float(np.max(times)),
-            "count": len(times)}
+    times = np.asarray(times, dtype=float)
+    out = {"median_s": float(np.median(times)), "max_s": float(np.max(times)),
+           "count": int(len(times))}
+    if period is not None:
+        out.update(period_s=float(period), over_period=int(np.sum(times > period)))
+    return out
 
 
 __all__ = ["CONTROLLERS", "PLANNED", "EnergyShaping", "Replanning", "Tracking",

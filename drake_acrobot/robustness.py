@@ -44,6 +44,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from .controllers import control_period_s, solve_time_summary
 from .dynamics import actuation_matrix, chain_terms
 from .errors import ProblemError
 from .params import AcrobotParams, upright_state
@@ -399,6 +400,13 @@ def run_case(params: AcrobotParams, controller, case: Case, protocol: Protocol =
            "value": case.value, "index": case.index, "repetition": case.repetition,
            "seed": case.seed, "success": success, "final_error": [float(e) for e in error],
            "peak_torque_Nm": peak, "slowest_control_s": slowest}
+    period = control_period_s(controller)
+    if period is not None:  # a re-planning controller: its solves against its period
+        solves = solve_time_summary(getattr(controller, "solve_times", []), period)
+        out.update(control_period_s=period, solves=solves.get("count", 0),
+                   solve_median_s=solves.get("median_s", math.nan),
+                   solve_max_s=solves.get("max_s", math.nan),
+                   solves_over_period=solves.get("over_period", 0))
     if trace:
         out.update(x=np.array(history), measured=np.array(seen), applied=np.array(applied))
     return out
@@ -435,7 +443,16 @@ def scores(results: Sequence[dict], criteria: Sequence[str] = CRITERIA) -> dict:
         out[criterion] = {"score": float(np.mean(ok)), "cases": len(rows),
                           "successes": int(sum(r["success"] for r in rows))}
     overall = float(np.mean([v["score"] for v in out.values()])) if out else float("nan")
-    return {"criteria": out, "overall": overall}
+    summary = {"criteria": out, "overall": overall}
+    timed = [r for r in results if r.get("solves")]
+    if timed:  # a re-planning controller: is it real-time at its control period?
+        summary["solves"] = {
+            "control_period_s": timed[0]["control_period_s"],
+            "count": int(sum(r["solves"] for r in timed)),
+            "median_of_case_medians_s": float(np.median([r["solve_median_s"] for r in timed])),
+            "max_s": float(max(r["solve_max_s"] for r in timed)),
+            "over_period": int(sum(r["solves_over_period"] for r in timed))}
+    return summary
 
 
 def nominal_upright(params: AcrobotParams) -> np.ndarray:

@@ -311,3 +311,23 @@ def test_the_energy_controller_refuses_other_chains_before_any_work(capsys, tmp_
     err = capsys.readouterr().err
     assert "energy controller is for 2-link acrobots" in err and len(err.splitlines()) == 1
     assert not out.exists() and list(tmp_path.iterdir()) == []
+
+
+def test_the_replanning_controller_reports_each_solve_against_its_period():
+    from drake_acrobot.controllers import Replanning, make_controller
+
+    params = dfki_acrobot()
+    law = make_controller("mpc", params, dt=0.002)
+    assert isinstance(law, Replanning) and law.period == pytest.approx(0.05)
+    protocol = Protocol(t_final=0.2)
+    nominal = Case("model", "Ir", 0.0, 0, 0, 0)
+    for _ in range(2):  # a second case counts its own solves only
+        out = run_case(params, law, nominal, protocol)
+        assert out["solves"] == 4 and out["control_period_s"] == law.period  # t = 0, .05, .1, .15
+        assert 0.0 < out["solve_median_s"] <= out["solve_max_s"]
+        assert 0 <= out["solves_over_period"] <= out["solves"]
+    summary = scores([out, {**out, "solve_max_s": 1.0, "solves_over_period": 4}], ["model"])
+    assert summary["solves"] == {"control_period_s": law.period, "count": 8,
+                                 "median_of_case_medians_s": out["solve_median_s"],
+                                 "max_s": 1.0, "over_period": out["solves_over_period"] + 4}
+    assert "solves" not in scores([{k: v for k, v in out.items() if "solve" not in k}], ["model"])
