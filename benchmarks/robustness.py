@@ -1,100 +1,83 @@
-"""Open loop vs closed loop when the model is wrong: how often does the swing-up end upright?
+"""Robustness scores: controllers on the double_pendulum project's protocol, swept on Dask.
 
-The plan and the controllers (TVLQR on the plan, then LQR balance) are designed on the nominal
-model; each case simulates a *true* plant whose masses and lengths are off by up to each
-``--mismatch`` level (uniform, independently per parameter), starting with each angle off by
-up to ``--dq`` rad, with Gaussian torque noise of ``--noise`` N*m (held 10 ms). A case
-"ends upright" when the wrapped state error stays below ``--tolerance`` over the last second
-of the run (plan duration + 5 s). Seeded; prints one table row per family of cases.
+For each chain and controller, in one run: ``drake_acrobot.pipeline.run_robustness`` (every
+case a Dask task, an embedded cluster of ``--workers`` processes, or ``--scheduler``), then one
+table row: the six criteria's scores, the overall score (their mean) and the sweep's wall
+time. With ``--speedup``, the first chain and controller again on 1 worker, and the ratio of
+the wall times (the scores must agree: every case is deterministic).
 
-    python benchmarks/robustness.py --links 2 --cases 20
+    python benchmarks/robustness.py --chains dfki_acrobot default --controllers tvlqr energy
+    python benchmarks/robustness.py --chains dfki_acrobot --controllers energy --speedup
 """
 
 from __future__ import annotations
 
 import argparse
+import tempfile
 import time
+from pathlib import Path
 
-import numpy as np
+from drake_acrobot import default_params
+from drake_acrobot.chains import reference_chain
+from drake_acrobot.controllers import CONTROLLERS
+from drake_acrobot.pipeline import run_robustness
+from drake_acrobot.robustness import CRITERIA, Protocol
 
-from drake_acrobot import AcrobotParams, default_params
-from drake_acrobot.control import design_tracking, simulate_closed_loop, wrap_state_error
-from drake_acrobot.params import upright_state
-from drake_acrobot.swingup import SwingUpProblem, plan_swingup
-
-
-def ends_upright(sim, t_end: float, tolerance: float) -> bool:
-    n = sim.params.n_links
-    x_up = upright_state(sim.params)
-    last = sim.t >= t_end - 1.0
-    err = [np.max(np.abs(wrap_state_error(x, x_up, n))) for x in sim.x[last]]
-    return bool(np.max(err) < tolerance)
+SHORT = {"model": "model", "measurement_noise": "meas", "u_noise": "u_noise",
+         "u_responsiveness": "u_resp", "delay": "delay", "perturbation": "pert"}
 
 
-def perturbed(nominal: AcrobotParams, rng, mismatch: float) -> AcrobotParams:
-    n = nominal.n_links
-    scale = lambda: 1 + rng.uniform(-mismatch, mismatch, n)  # noqa: E731
-    return AcrobotParams(masses=tuple(np.array(nominal.masses) * scale()),
-                         lengths=tuple(np.array(nominal.lengths) * scale()),
-                         gravity=nominal.gravity, torque_limit=nominal.torque_limit)
+def chain(name: str):
+    """A reference chain by name, or ``default`` (the package's 2-link acrobot)."""
+    return default_params(2) if name == "default" else reference_chain(name)
+
+
+def score_row(name: str, controller: str, protocol: Protocol, workers: int | None,
+              scheduler: str | None, out: Path) -> tuple[dict, float]:
+    begin = time.perf_counter()
+    run = run_robustness(chain(name), controller, out, protocol=protocol, workers=workers,
+                         scheduler=scheduler, force=True, bar=False)
+    return run.scores, time.perf_counter() - begin
 
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--links", type=int, nargs="+", default=[2])
-    parser.add_argument("--knots", type=int, default=41)
-    parser.add_argument("--cases", type=int, default=10, help="cases per family")
-    parser.add_argument("--mismatch", type=float, nargs="+", default=[0.02, 0.05, 0.10],
-                        help="model error levels (fractions); the last is used in 'all three'")
-    parser.add_argument("--dq", type=float, default=0.05)
-    parser.add_argument("--noise", type=float, default=0.1)
-    parser.add_argument("--tolerance", type=float, default=0.05)
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--chains", nargs="+", default=["dfki_acrobot", "default"])
+    parser.add_argument("--controllers", nargs="+", default=["tvlqr", "energy"],
+                        choices=CONTROLLERS)
+    parser.add_argument("--values", type=int, default=21)
+    parser.add_argument("--repetitions", type=int, default=10)
+    parser.add_argument("--perturbations", type=int, default=50)
+    parser.add_argument("--workers", type=int, default=None)
+    parser.add_argument("--scheduler", default=None)
+    parser.add_argument("--speedup", action="store_true")
     args = parser.parse_args(argv)
-    worst = args.mismatch[-1]
-    families = [
-        ("nominal", 0.0, 0.0, 0.0),
-        (f"x0 off <= {args.dq} rad", 0.0, args.dq, 0.0),
-        (f"noise {args.noise} N*m", 0.0, 0.0, args.noise),
-        *[(f"model off <= {m:.0%}", m, 0.0, 0.0) for m in args.mismatch],
-        (f"all three ({worst:.0%})", worst, args.dq, args.noise),
-    ]
-    print(f"{'links':>5} {'family':<22} {'cases':>5} {'open loop':>10} {'closed loop':>12}")
-    for n in args.links:
-        nominal = default_params(n)
-        plan = plan_swingup(SwingUpProblem(nominal, knots=args.knots))
-        if not plan.success:
-            print(f"{n:>5} plan failed: {plan.status}")
-            continue
-        tracker = design_tracking(nominal, plan)
-        t_end = plan.duration_s + 5.0
-
-        def open_loop(t, _x, plan=plan):
-            return plan.u_trajectory.value(min(t, plan.duration_s)).ravel()
-
-        for name, mismatch, dq, noise in families:
-            rng = np.random.default_rng(args.seed)
-            ok_open = ok_closed = 0
-            cases = 1 if name == "nominal" else args.cases
-            for k in range(cases):
-                true = perturbed(nominal, rng, mismatch) if mismatch else nominal
-                x0 = plan.x[0].copy()
-                x0[:n] += rng.uniform(-dq, dq, n)
-                # Open loop: the planned torques (held after the plan), with the same noise.
-                opened = simulate_closed_loop(true, open_loop, x0=x0, duration=t_end,
-                                              torque_noise=noise, seed=args.seed + k,
-                                              sample_dt=1e-2)
-                closed = simulate_closed_loop(true, tracker, x0=x0, duration=t_end,
-                                              torque_noise=noise, seed=args.seed + k,
-                                              sample_dt=1e-2)
-                ok_open += ends_upright(opened, t_end, args.tolerance)
-                ok_closed += ends_upright(closed, t_end, args.tolerance)
-            print(f"{n:>5} {name:<22} {cases:>5} {ok_open:>5}/{cases:<4} {ok_closed:>6}/{cases:<5}",
-                  flush=True)
+    protocol = Protocol(values=args.values, repetitions=args.repetitions,
+                        perturbations=args.perturbations)
+    head = " ".join(f"{SHORT[c]:>7}" for c in CRITERIA)
+    print(f"{'chain':<14} {'controller':<15} {head} {'overall':>7} {'wall s':>7}")
+    with tempfile.TemporaryDirectory() as tmp:
+        for name in args.chains:
+            for controller in args.controllers:
+                try:
+                    s, wall = score_row(name, controller, protocol, args.workers,
+                                        args.scheduler, Path(tmp) / f"{name}-{controller}")
+                except Exception as exc:  # a controller that does not apply: say so, go on
+                    print(f"{name:<14} {controller:<15} not scored: {exc}")
+                    continue
+                row = " ".join(f"{s['criteria'][c]['score']:7.3f}" for c in CRITERIA)
+                print(f"{name:<14} {controller:<15} {row} {s['overall']:7.3f} {wall:7.1f}",
+                      flush=True)
+        if args.speedup:
+            name, controller = args.chains[0], args.controllers[0]
+            many, t_many = score_row(name, controller, protocol, args.workers, None,
+                                     Path(tmp) / "many")
+            one, t_one = score_row(name, controller, protocol, 1, None, Path(tmp) / "one")
+            print(f"# speed-up, {name} {controller}: 1 worker {t_one:.1f} s, "
+                  f"{args.workers or 'default'} workers {t_many:.1f} s, ratio "
+                  f"{t_one / t_many:.2f}; same scores: {one == many}")
     return 0
 
 
 if __name__ == "__main__":
-    start = time.perf_counter()
-    main()
-    print(f"# total {time.perf_counter() - start:.0f} s")
+    raise SystemExit(main())
