@@ -33,7 +33,8 @@ from .params import AcrobotParams, upright_state
 
 CONTROLLERS = ("tvlqr", "tvlqr-filtered", "energy", "mpc")
 PLANNED = ("tvlqr", "tvlqr-filtered", "mpc")  # the controllers that track a swing-up plan
-FILTER_TAU = 0.01  # of the pendulum time (default_duration): 20 ms for the DFKI acrobot
+FILTER_TAU = 0.0025  # of the pendulum time (default_duration): 5 ms for the DFKI acrobot
+# (20 ms lags the speeds enough that the DFKI acrobot falls even on its nominal model)
 MPC_RATE_HZ = 20.0  # re-plans a second (of the chain's pendulum time scaled)
 MPC_KNOTS = 21
 # Energy shaping, for the DFKI acrobot, scaled to a chain by its pendulum time and torque

@@ -331,3 +331,19 @@ def test_the_replanning_controller_reports_each_solve_against_its_period():
                                  "median_of_case_medians_s": out["solve_median_s"],
                                  "max_s": 1.0, "over_period": out["solves_over_period"] + 4}
     assert "solves" not in scores([{k: v for k, v in out.items() if "solve" not in k}], ["model"])
+
+
+def test_every_planned_controller_lands_the_dfki_acrobot_on_its_nominal_model():
+    from drake_acrobot.controllers import PLANNED, make_controller
+    from drake_acrobot.strategy import QUICK
+    from drake_acrobot.swingup import SwingUpProblem, plan_swingup
+
+    params = dfki_acrobot()
+    plan = plan_swingup(SwingUpProblem(params), strategy=QUICK)
+    assert plan.success, plan.status
+    nominal = Case("model", "Ir", 0.0, 0, 0, 0)
+    for name in PLANNED:
+        if name == "mpc":
+            continue  # its re-plans are timed, not scored here (see the test above)
+        out = run_case(params, make_controller(name, params, dt=0.002, plan=plan), nominal)
+        assert out["success"], (name, out["final_error"])
