@@ -22,6 +22,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
+
 from .params import AcrobotParams, default_params
 
 # The DFKI project's identified parameters, design_C.1/model_1.0/model_parameters.yml
@@ -43,6 +45,21 @@ def dfki_acrobot() -> AcrobotParams:
     about_com = tuple(i - m * r * r for i, m, r in zip(p["I"], p["m"], p["r"], strict=True))
     return AcrobotParams(masses=p["m"], lengths=p["l"], com=p["r"], inertias=about_com,
                          gravity=p["g"], actuated_joints=(2,), torque_limit=p["tl"][1])
+
+
+def is_dfki_acrobot(params: AcrobotParams, rtol: float = 1e-9) -> bool:
+    """Whether ``params`` is the DFKI acrobot to within ``rtol`` (its URDF, read back through
+    Drake, differs from :func:`dfki_acrobot` in the last bits of the inertias)."""
+    want, got = dfki_acrobot().to_dict(), params.to_dict()
+    for key, value in want.items():
+        other = got.get(key)
+        if isinstance(value, (list, float)) and not isinstance(value, bool):
+            a, b = np.atleast_1d(np.asarray(value, float)), np.atleast_1d(np.asarray(other, float))
+            if a.shape != b.shape or not np.allclose(a, b, rtol=rtol, atol=0.0):
+                return False
+        elif value != other:
+            return False
+    return True
 
 
 def reference_chain(name: str) -> AcrobotParams:

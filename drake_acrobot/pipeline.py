@@ -163,6 +163,6 @@ def run_robustness(params, controller: str, out, *, protocol=None, criteria=None
 
 
 def _is_dfki(params) -> bool:
-    from .chains import dfki_acrobot
+    from .chains import is_dfki_acrobot
 
-    return params == dfki_acrobot()
+    return is_dfki_acrobot(params)

@@ -163,3 +163,18 @@ def test_a_passive_urdf_simulates_but_does_not_plan(capsys, tmp_path):
     code, _, err = run(capsys, "swingup", "--urdf", path, "--out", tmp_path / "w")
     assert code == 2 and "no actuated joint" in err and len(err.strip().splitlines()) == 1
     assert not (tmp_path / "w").exists()
+
+
+def test_the_shipped_dfki_urdf_is_recognized_as_the_dfki_acrobot():
+    # read back through Drake, its inertias differ from dfki_acrobot() in the last bits
+    from dataclasses import replace
+
+    from drake_acrobot.chains import dfki_acrobot, is_dfki_acrobot
+    from drake_acrobot.plant import read_chain
+
+    read = read_chain(load_acrobot(urdf_path=shipped_urdf_path("dfki_acrobot")))
+    assert is_dfki_acrobot(read) and is_dfki_acrobot(dfki_acrobot())
+    nominal = dfki_acrobot()
+    assert not is_dfki_acrobot(replace(nominal, masses=(nominal.masses[0], 0.63)))
+    assert not is_dfki_acrobot(replace(nominal, torque_limit=5.0))
+    assert not is_dfki_acrobot(AcrobotParams())
