@@ -362,7 +362,8 @@ def cmd_robustness(args) -> int:
         t = s["solves"]
         progress(f"re-plans: median {t['median_of_case_medians_s'] * 1e3:.1f} ms, worst "
                  f"{t['max_s'] * 1e3:.1f} ms against a {t['control_period_s'] * 1e3:.0f} ms "
-                 f"period; {t['over_period']} of {t['count']} took longer (not real-time)")
+                 f"period; {t['over_period']} of {t['count']} took longer (not real-time), "
+                 f"{t['failed']} failed (the last plan tracked on)")
         timing = {"solves": t}
     print(_json({"out": str(run.out), "resumed": run.resumed, "overall": s["overall"],
                  **{c: v["score"] for c, v in s["criteria"].items()}, **timing}))

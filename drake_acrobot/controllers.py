@@ -120,7 +120,8 @@ class Replanning:
     """Model-predictive: every ``period`` s re-solve the swing-up from the measured state to the
     upright over the plan's remaining time (at least ``horizon_floor`` s), warm-started from the
     last plan, and track the new plan with the original plan's TVLQR gains; after the plan's
-    end, LQR. ``solve_times`` records every re-plan's wall time (s), against ``period``."""
+    end, LQR. ``solve_times`` records every re-plan's wall time (s), against ``period``;
+    ``solve_failures`` counts the re-plans that failed (the last plan is tracked on)."""
 
     params: AcrobotParams
     tracking: Tracking
@@ -128,12 +129,13 @@ class Replanning:
     knots: int = MPC_KNOTS
     horizon_floor: float = 0.3
     solve_times: list = field(default_factory=list)
+    solve_failures: int = 0
     _plan: tuple | None = field(default=None, repr=False)
     _next: float = 0.0
 
     def reset(self) -> None:
         self._plan, self._next = None, 0.0
-        self.solve_times = []
+        self.solve_times, self.solve_failures = [], 0
         self.tracking.reset()
 
     def _replan(self, t: float, x: np.ndarray) -> None:
@@ -144,7 +146,7 @@ class Replanning:
         remaining = max(self.tracking.t_end - t, self.horizon_floor)
         problem = SwingUpProblem(self.params, knots=self.knots, duration=remaining)
         program = HermiteSimpson(problem, self.knots)
-        program.prog.AddBoundingBoxConstraint(x, x, program.X[0])  # from where it is now
+        program.start.evaluator().set_bounds(x, x)  # from where it is now
         ts = np.linspace(0.0, remaining, self.knots)
         if self._plan is None:  # the original plan's remainder as the first guess
             k = np.clip(np.round((t + ts) / self.tracking.dt).astype(int), 0,
@@ -164,6 +166,8 @@ class Replanning:
         if out.success:
             tk, xk, uk = program.samples(out.result)
             self._plan = (t + tk, xk, uk)
+        else:
+            self.solve_failures += 1
 
     def __call__(self, t: float, x) -> np.ndarray:
         x = np.asarray(x, dtype=float)

@@ -406,7 +406,8 @@ def run_case(params: AcrobotParams, controller, case: Case, protocol: Protocol =
         out.update(control_period_s=period, solves=solves.get("count", 0),
                    solve_median_s=solves.get("median_s", math.nan),
                    solve_max_s=solves.get("max_s", math.nan),
-                   solves_over_period=solves.get("over_period", 0))
+                   solves_over_period=solves.get("over_period", 0),
+                   solves_failed=getattr(controller, "solve_failures", 0))
     if trace:
         out.update(x=np.array(history), measured=np.array(seen), applied=np.array(applied))
     return out
@@ -451,7 +452,8 @@ def scores(results: Sequence[dict], criteria: Sequence[str] = CRITERIA) -> dict:
             "count": int(sum(r["solves"] for r in timed)),
             "median_of_case_medians_s": float(np.median([r["solve_median_s"] for r in timed])),
             "max_s": float(max(r["solve_max_s"] for r in timed)),
-            "over_period": int(sum(r["solves_over_period"] for r in timed))}
+            "over_period": int(sum(r["solves_over_period"] for r in timed)),
+            "failed": int(sum(r.get("solves_failed", 0) for r in timed))}
     return summary
 
 

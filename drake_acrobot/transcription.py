@@ -87,7 +87,9 @@ class HermiteSimpson:
 
     Decision variables: ``X`` (knots, nx), ``U`` (knots, nu) and, for a free duration, the
     common time step ``h`` (s). Boundary states, torque limits and the optional angle and
-    speed bounds are bounding boxes, as in the swing-up's ``DirectCollocation``.
+    speed bounds are bounding boxes, as in the swing-up's ``DirectCollocation``; ``start``
+    and ``goal`` are the boundary states' bindings, which a caller may move (a re-plan from a
+    measured state sets ``start.evaluator().set_bounds(x, x)``).
     """
 
     def __init__(self, problem, knots: int, times: np.ndarray | None = None):
@@ -123,8 +125,8 @@ class HermiteSimpson:
     # ------------------------------------------------------------------ building
     def _add_bounds(self, problem) -> None:
         prog, p, n = self.prog, self.params, self.params.n_links
-        prog.AddBoundingBoxConstraint(problem.x_start, problem.x_start, self.X[0])
-        prog.AddBoundingBoxConstraint(problem.x_goal, problem.x_goal, self.X[-1])
+        self.start = prog.AddBoundingBoxConstraint(problem.x_start, problem.x_start, self.X[0])
+        self.goal = prog.AddBoundingBoxConstraint(problem.x_goal, problem.x_goal, self.X[-1])
         if p.limited:
             limits = np.tile(p.effort_limits, self.knots)
             prog.AddBoundingBoxConstraint(-limits, limits, self.U.ravel())

@@ -326,10 +326,12 @@ def test_the_replanning_controller_reports_each_solve_against_its_period():
         assert out["solves"] == 4 and out["control_period_s"] == law.period  # t = 0, .05, .1, .15
         assert 0.0 < out["solve_median_s"] <= out["solve_max_s"]
         assert 0 <= out["solves_over_period"] <= out["solves"]
+        assert out["solves_failed"] < out["solves"]  # its re-plans are solved and used
     summary = scores([out, {**out, "solve_max_s": 1.0, "solves_over_period": 4}], ["model"])
     assert summary["solves"] == {"control_period_s": law.period, "count": 8,
                                  "median_of_case_medians_s": out["solve_median_s"],
-                                 "max_s": 1.0, "over_period": out["solves_over_period"] + 4}
+                                 "max_s": 1.0, "over_period": out["solves_over_period"] + 4,
+                                 "failed": 2 * out["solves_failed"]}
     assert "solves" not in scores([{k: v for k, v in out.items() if "solve" not in k}], ["model"])
 
 
