@@ -75,7 +75,7 @@ def problems(links: int, random: int, seed: int):
     for k in range(random):
         p = AcrobotParams(masses=tuple(rng.uniform(0.5, 2.0, 2).round(2)),
                           lengths=tuple(rng.uniform(0.5, 1.5, 2).round(2)),
-                          torque_limit=float(rng.uniform(6.0, 15.0).round(1)))
+                          torque_limit=round(float(rng.uniform(6.0, 15.0)), 1))
         rows.append((f"random {k + 1} m={p.masses} l={p.lengths} |u|<={p.torque_limit[0]:g}",
                      SwingUpProblem(p)))
     return rows
