@@ -68,6 +68,12 @@ def main(argv=None) -> int:
                 row = " ".join(f"{s['criteria'][c]['score']:7.3f}" for c in CRITERIA)
                 print(f"{name:<14} {controller:<15} {row} {s['overall']:7.3f} {wall:7.1f}",
                       flush=True)
+                if "solves" in s:  # a re-planning controller: its solves against its period
+                    t = s["solves"]
+                    print(f"#   re-plans: {t['count']}, median of the cases' medians "
+                          f"{t['median_of_case_medians_s'] * 1e3:.1f} ms, worst "
+                          f"{t['max_s'] * 1e3:.1f} ms, period {t['control_period_s'] * 1e3:.0f} "
+                          f"ms: {t['over_period']} longer, {t['failed']} failed", flush=True)
         if args.speedup:
             name, controller = args.chains[0], args.controllers[0]
             many, t_many = score_row(name, controller, protocol, args.workers, None,
