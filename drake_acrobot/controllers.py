@@ -8,8 +8,6 @@ trajectories sampled on the protocol's time grid), so a sweep ships it to its wo
 * ``tvlqr``: the package's swing-up plan, tracked by TVLQR (Drake's
   ``FiniteHorizonLinearQuadraticRegulator`` on the plant), then balanced by LQR at the upright
   (:mod:`drake_acrobot.control`): the closed loop of ``swingup --track``.
-* ``tvlqr-filtered``: the same, seeing the speeds through a first-order low-pass filter (time
-  constant ``FILTER_TAU`` of the chain's pendulum time), against measurement noise.
 * ``energy``: no plan: Spong's swing-up (energy shaping, the elbow held straight by partial
   feedback linearization on the nominal model) until the state enters the LQR's region at the
   upright, then LQR; back to swinging if it leaves. The speeds it uses are backward
@@ -31,10 +29,8 @@ import numpy as np
 from .errors import ProblemError
 from .params import AcrobotParams, upright_state
 
-CONTROLLERS = ("tvlqr", "tvlqr-filtered", "energy", "mpc")
-PLANNED = ("tvlqr", "tvlqr-filtered", "mpc")  # the controllers that track a swing-up plan
-FILTER_TAU = 0.0025  # of the pendulum time (default_duration): 5 ms for the DFKI acrobot
-# (20 ms lags the speeds enough that the DFKI acrobot falls even on its nominal model)
+CONTROLLERS = ("tvlqr", "energy", "mpc")
+PLANNED = ("tvlqr", "mpc")  # the controllers that track a swing-up plan
 MPC_RATE_HZ = 20.0  # re-plans a second (of the chain's pendulum time scaled)
 MPC_KNOTS = 21
 # Energy shaping, for the DFKI acrobot, scaled to a chain by its pendulum time and torque
@@ -56,8 +52,8 @@ def _wrap(e: np.ndarray, n: int) -> np.ndarray:
 class Tracking:
     """TVLQR about a plan sampled every ``dt`` s up to ``t_end``, then LQR about the upright;
     saturated. ``u = u0_k - K_k wrap(x - x0_k) - k0_k`` (k = round(t / dt)), then
-    ``u = -K_lqr wrap(x - x_up)``. ``smoothing`` > 0: the speeds are first low-pass filtered
-    with that time constant (s)."""
+    ``u = -K_lqr wrap(x - x_up)``. (A low-pass filter on the speeds was tried and dropped:
+    docs/benchmarks.md.)"""
 
     n: int
     dt: float
@@ -69,25 +65,12 @@ class Tracking:
     K_lqr: np.ndarray
     x_up: np.ndarray
     limits: np.ndarray
-    smoothing: float = 0.0
-    _speeds: np.ndarray | None = field(default=None, repr=False)
 
     def reset(self) -> None:
-        self._speeds = None
-
-    def _filtered(self, x: np.ndarray) -> np.ndarray:
-        if self.smoothing <= 0:
-            return x
-        v = x[self.n:]
-        if self._speeds is None:
-            self._speeds = v.copy()
-        else:
-            a = self.dt / (self.smoothing + self.dt)
-            self._speeds = self._speeds + a * (v - self._speeds)
-        return np.r_[x[:self.n], self._speeds]
+        """Nothing to forget: the law is a function of (t, x) alone."""
 
     def __call__(self, t: float, x) -> np.ndarray:
-        x = self._filtered(np.asarray(x, dtype=float))
+        x = np.asarray(x, dtype=float)
         if t <= self.t_end:
             k = min(int(round(t / self.dt)), len(self.x0) - 1)
             u = self.u0[k] - self.K[k] @ _wrap(x - self.x0[k], self.n) - self.k0[k]
@@ -96,7 +79,7 @@ class Tracking:
         return np.clip(u, -self.limits, self.limits)
 
 
-def tracking_for(params: AcrobotParams, plan, dt: float, smoothing: float = 0.0) -> Tracking:
+def tracking_for(params: AcrobotParams, plan, dt: float) -> Tracking:
     """The TVLQR + LQR closed loop of ``plan`` (:func:`drake_acrobot.control.design_tracking`),
     sampled every ``dt`` s."""
     from .control import design_tracking
@@ -112,7 +95,7 @@ def tracking_for(params: AcrobotParams, plan, dt: float, smoothing: float = 0.0)
         K=np.array([r.K.value(t) for t in times]),
         k0=np.array([r.k0.value(t).ravel() for t in times]),
         K_lqr=tracker.balance.K, x_up=upright_state(params),
-        limits=np.asarray(params.effort_limits), smoothing=smoothing)
+        limits=np.asarray(params.effort_limits))
 
 
 @dataclass
@@ -306,8 +289,7 @@ def make_controller(name: str, params: AcrobotParams, *, dt: float, plan=None,
     from .swingup import default_duration
 
     scale = default_duration(params)
-    smoothing = FILTER_TAU * scale if name == "tvlqr-filtered" else 0.0
-    tracking = tracking_for(params, plan, dt, smoothing)
+    tracking = tracking_for(params, plan, dt)
     if name == "mpc":
         period = max(dt, round(1.0 / MPC_RATE_HZ * scale / 2.0 / dt) * dt)
         return Replanning(params, tracking, period)

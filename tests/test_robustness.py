@@ -254,7 +254,7 @@ def test_the_robustness_command_writes_scores_and_pictures_and_resumes(capsys, t
     assert main(argv) == 0  # the same command again: every case is kept already
     again = json.loads(capsys.readouterr().out)
     assert again["resumed"] is True and again["overall"] == first["overall"]
-    other = argv[:4] + ["tvlqr-filtered"] + argv[5:]
+    other = argv[:4] + ["mpc"] + argv[5:]
     assert main(other) == 2  # a sweep of another controller: refused
     assert "holds a sweep of another" in capsys.readouterr().err
 
@@ -336,6 +336,7 @@ def test_the_replanning_controller_reports_each_solve_against_its_period():
 
 
 def test_every_planned_controller_lands_the_dfki_acrobot_on_its_nominal_model():
+    # (a 20 ms speed filter once made a tracking controller fall even here)
     from drake_acrobot.controllers import PLANNED, make_controller
     from drake_acrobot.strategy import QUICK
     from drake_acrobot.swingup import SwingUpProblem, plan_swingup
@@ -345,7 +346,5 @@ def test_every_planned_controller_lands_the_dfki_acrobot_on_its_nominal_model():
     assert plan.success, plan.status
     nominal = Case("model", "Ir", 0.0, 0, 0, 0)
     for name in PLANNED:
-        if name == "mpc":
-            continue  # its re-plans are timed, not scored here (see the test above)
         out = run_case(params, make_controller(name, params, dt=0.002, plan=plan), nominal)
         assert out["success"], (name, out["final_error"])
