@@ -201,8 +201,8 @@ class EnergyShaping:
 
     def _estimate(self, t: float, x: np.ndarray) -> np.ndarray:
         """x with its speeds replaced by the backward difference of the last two measured
-        angles (on the first call, the measured speeds). A second-order difference scored
-        lower on the protocol (0.721 against 0.739 overall, DFKI acrobot)."""
+        angles (on the first call, the measured speeds); a second-order one scored lower on
+        the protocol (docs/benchmarks.md)."""
         if not self.difference:
             return x
         last, self._last = self._last, (t, x[:2].copy())
