@@ -112,14 +112,16 @@ def main(argv=None) -> int:
         ref, ref_err = accurate_cost(problem, deep)
         best = min(ours, ref)
         ratio = ours / best
-        ratios.append(ratio)
+        if np.isfinite(ratio):  # else neither plan re-solves accurately: no reference
+            ratios.append(ratio)
         print(f"{name:<44} {problem.knots:>5} | {plan.duration_s:>5.2f} {plan.effort:>8.3f} "
               f"{plan.knot_integration_error:>7.1e} {wall:>6.1f} | {ours:>8.3f} {ours_err:>7.1e} "
               f"| {ref:>8.3f} {deep.duration_s:>5.2f} {ref_err:>7.1e} {deep_wall:>6.1f} | "
               f"{ratio:>6.3f} {'yes' if ratio <= 1.01 else 'NO'}", flush=True)
     if ratios:
         within = sum(r <= 1.01 for r in ratios)
-        print(f"# within 1 % of the best known: {within}/{len(ratios)}; median ratio "
+        print(f"# within 1 % of the best known: {within}/{len(ratios)} with an accurate "
+              f"reference; median ratio "
               f"{statistics.median(ratios):.4f}; worst {max(ratios):.4f}")
     return 0
 
