@@ -21,7 +21,7 @@ from drake_acrobot import default_params
 from drake_acrobot.chains import reference_chain
 from drake_acrobot.controllers import CONTROLLERS
 from drake_acrobot.pipeline import run_robustness
-from drake_acrobot.robustness import CRITERIA, Protocol
+from drake_acrobot.robustness import CRITERIA, Protocol, describe_solves
 
 SHORT = {"model": "model", "measurement_noise": "meas", "u_noise": "u_noise",
          "u_responsiveness": "u_resp", "delay": "delay", "perturbation": "pert"}
@@ -69,11 +69,7 @@ def main(argv=None) -> int:
                 print(f"{name:<14} {controller:<15} {row} {s['overall']:7.3f} {wall:7.1f}",
                       flush=True)
                 if "solves" in s:  # a re-planning controller: its solves against its period
-                    t = s["solves"]
-                    print(f"#   re-plans: {t['count']}, median of the cases' medians "
-                          f"{t['median_of_case_medians_s'] * 1e3:.1f} ms, worst "
-                          f"{t['max_s'] * 1e3:.1f} ms, period {t['control_period_s'] * 1e3:.0f} "
-                          f"ms: {t['over_period']} longer, {t['failed']} failed", flush=True)
+                    print(f"#   {describe_solves(s['solves'])}", flush=True)
         if args.speedup:
             name, controller = args.chains[0], args.controllers[0]
             many, t_many = score_row(name, controller, protocol, args.workers, None,

@@ -53,7 +53,7 @@ def is_dfki_acrobot(params: AcrobotParams, rtol: float = 1e-9) -> bool:
     want, got = dfki_acrobot().to_dict(), params.to_dict()
     for key, value in want.items():
         other = got.get(key)
-        if isinstance(value, (list, float)) and not isinstance(value, bool):
+        if isinstance(value, (list, float)):
             a, b = np.atleast_1d(np.asarray(value, float)), np.atleast_1d(np.asarray(other, float))
             if a.shape != b.shape or not np.allclose(a, b, rtol=rtol, atol=0.0):
                 return False

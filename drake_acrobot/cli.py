@@ -341,7 +341,7 @@ def _add_out_arguments(p: argparse.ArgumentParser) -> None:
 
 def cmd_robustness(args) -> int:
     from .pipeline import run_robustness
-    from .robustness import Protocol
+    from .robustness import Protocol, describe_solves
 
     params = params_from_args(args)
     protocol = Protocol(values=args.values, repetitions=args.repetitions,
@@ -359,12 +359,8 @@ def cmd_robustness(args) -> int:
              + f"; overall {s['overall']:.3f}")
     timing = {}
     if "solves" in s:
-        t = s["solves"]
-        progress(f"re-plans: median {t['median_of_case_medians_s'] * 1e3:.1f} ms, worst "
-                 f"{t['max_s'] * 1e3:.1f} ms against a {t['control_period_s'] * 1e3:.0f} ms "
-                 f"period; {t['over_period']} of {t['count']} took longer (not real-time), "
-                 f"{t['failed']} failed (the last plan tracked on)")
-        timing = {"solves": t}
+        progress(describe_solves(s["solves"]))
+        timing = {"solves": s["solves"]}
     print(_json({"out": str(run.out), "resumed": run.resumed, "overall": s["overall"],
                  **{c: v["score"] for c, v in s["criteria"].items()}, **timing}))
     return 0

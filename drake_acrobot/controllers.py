@@ -121,6 +121,17 @@ class Replanning:
         self.solve_times, self.solve_failures = [], 0
         self.tracking.reset()
 
+    def solve_record(self) -> dict:
+        """Since the last reset: the re-plans, their median and worst wall time (s; NaN with
+        none), how many took longer than ``period`` (not real-time there) and how many failed."""
+        times = np.asarray(self.solve_times, dtype=float)
+        some = len(times) > 0
+        return {"control_period_s": self.period, "solves": len(times),
+                "solve_median_s": float(np.median(times)) if some else float("nan"),
+                "solve_max_s": float(np.max(times)) if some else float("nan"),
+                "solves_over_period": int(np.sum(times > self.period)),
+                "solves_failed": self.solve_failures}
+
     def _replan(self, t: float, x: np.ndarray) -> None:
         from .solvers import solve_program
         from .swingup import SwingUpProblem
@@ -296,24 +307,5 @@ def make_controller(name: str, params: AcrobotParams, *, dt: float, plan=None,
     return tracking
 
 
-def control_period_s(controller) -> float | None:
-    """How often a controller solves (s), where it does."""
-    return getattr(controller, "period", None)
-
-
-def solve_time_summary(times, period: float | None = None) -> dict:
-    """Median and worst solve times (s) of a re-planning controller's record, and with its
-    control ``period`` (s), how many solves took longer than it (not real-time there)."""
-    if not len(times):
-        return {}
-    times = np.asarray(times, dtype=float)
-    out = {"median_s": float(np.median(times)), "max_s": float(np.max(times)),
-           "count": int(len(times))}
-    if period is not None:
-        out.update(period_s=float(period), over_period=int(np.sum(times > period)))
-    return out
-
-
 __all__ = ["CONTROLLERS", "PLANNED", "EnergyShaping", "Replanning", "Tracking",
-           "check_controller", "control_period_s", "energy_shaping_for", "make_controller",
-           "solve_time_summary", "tracking_for"]
+           "check_controller", "energy_shaping_for", "make_controller", "tracking_for"]

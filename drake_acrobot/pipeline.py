@@ -116,6 +116,7 @@ def run_robustness(params, controller: str, out, *, protocol=None, criteria=None
     and ``criteria.png``. Run again on the same ``out``, an interrupted sweep resumes (the
     controller is designed only if a case is left to run). ``strategy``: how the controller's
     nominal swing-up is planned (default: the package's default strategy)."""
+    from .chains import is_dfki_acrobot
     from .controllers import PLANNED, check_controller, make_controller
     from .render import LEADERBOARD_V2, save_robustness_plots
     from .results import SweepFolder, write_csv_rows, write_json
@@ -151,7 +152,7 @@ def run_robustness(params, controller: str, out, *, protocol=None, criteria=None
     results = run_sweep(cases, case_task, store=folder.store, scheduler=scheduler,
                         workers=workers, progress=bar, shared=(params, law, protocol))
     summary = scores(results, criteria)
-    leaderboard = LEADERBOARD_V2 if _is_dfki(params) else None
+    leaderboard = LEADERBOARD_V2 if is_dfki_acrobot(params) else None
     with folder.finish() as tmp:
         write_json(tmp / "scores.json", {**summary, "controller": controller,
                                          "params": params.to_dict(), "protocol": vars(protocol),
@@ -161,8 +162,3 @@ def run_robustness(params, controller: str, out, *, protocol=None, criteria=None
                               title=f"{controller} on the {params.n_links}-link chain")
     return RobustnessRun(results, summary, folder.path, folder.resumed)
 
-
-def _is_dfki(params) -> bool:
-    from .chains import is_dfki_acrobot
-
-    return is_dfki_acrobot(params)

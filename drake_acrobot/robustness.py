@@ -44,7 +44,6 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from .controllers import control_period_s, solve_time_summary
 from .dynamics import actuation_matrix, chain_terms
 from .errors import ProblemError
 from .params import AcrobotParams, upright_state
@@ -400,14 +399,8 @@ def run_case(params: AcrobotParams, controller, case: Case, protocol: Protocol =
            "value": case.value, "index": case.index, "repetition": case.repetition,
            "seed": case.seed, "success": success, "final_error": [float(e) for e in error],
            "peak_torque_Nm": peak, "slowest_control_s": slowest}
-    period = control_period_s(controller)
-    if period is not None:  # a re-planning controller: its solves against its period
-        solves = solve_time_summary(getattr(controller, "solve_times", []), period)
-        out.update(control_period_s=period, solves=solves.get("count", 0),
-                   solve_median_s=solves.get("median_s", math.nan),
-                   solve_max_s=solves.get("max_s", math.nan),
-                   solves_over_period=solves.get("over_period", 0),
-                   solves_failed=getattr(controller, "solve_failures", 0))
+    if hasattr(controller, "solve_record"):  # a re-planning controller: its solves, timed
+        out.update(controller.solve_record())
     if trace:
         out.update(x=np.array(history), measured=np.array(seen), applied=np.array(applied))
     return out
@@ -455,6 +448,15 @@ def scores(results: Sequence[dict], criteria: Sequence[str] = CRITERIA) -> dict:
             "over_period": int(sum(r["solves_over_period"] for r in timed)),
             "failed": int(sum(r.get("solves_failed", 0) for r in timed))}
     return summary
+
+
+def describe_solves(solves: dict) -> str:
+    """One line on a sweep's re-plans (``scores(...)["solves"]``) against their period."""
+    return (f"re-plans: {solves['count']}, median of the cases' medians "
+            f"{solves['median_of_case_medians_s'] * 1e3:.1f} ms, worst {solves['max_s'] * 1e3:.1f} "
+            f"ms, against a {solves['control_period_s'] * 1e3:.0f} ms period: "
+            f"{solves['over_period']} longer (not real-time), {solves['failed']} failed (the last "
+            "plan tracked on)")
 
 
 def nominal_upright(params: AcrobotParams) -> np.ndarray:
