@@ -15,11 +15,15 @@ The reference cost is the cheaper accurate cost of the two (the best known); the
 the default plan's accurate cost over it, and "within" says whether it is within 1 %.
 
 Problems: the note's 2-link acrobot at 4 s and 6 s and with a free duration of 2-6 s, the
-3-link at 4 s (``--links 3``), and ``--random`` other 2-link acrobots (seeded masses 0.5-2 kg,
-lengths 0.5-1.5 m, torque limits 6-15 N*m, their default duration and knots).
+3-link at 4 s (``--links 3``), ``--random`` other 2-link acrobots (seeded masses 0.5-2 kg,
+lengths 0.5-1.5 m, torque limits 6-15 N*m, their default duration and knots), and
+``--chains``: the other chains of ``benchmarks/chains.py`` at the package's defaults (Drake's
+own acrobot with its URDF read back and an 8 N*m elbow, the DFKI acrobot, the 4- and 5-link
+point-mass chains).
 
     python benchmarks/quality.py --random 20          # about half an hour on 2 cores
     python benchmarks/quality.py --only default --links 3
+    python benchmarks/quality.py --only chains --chains drake_acrobot dfki_acrobot chain_4link
 """
 
 from __future__ import annotations
@@ -33,6 +37,8 @@ import numpy as np
 
 from drake_acrobot import AcrobotParams, default_params
 from drake_acrobot.accuracy import effort_integral, knot_integration_errors
+from drake_acrobot.chains import drake_acrobot_urdf_path, reference_chain
+from drake_acrobot.plant import load_acrobot, read_chain
 from drake_acrobot.solvers import solve_program
 from drake_acrobot.strategy import Strategy
 from drake_acrobot.swingup import SwingUpProblem, plan_swingup
@@ -60,7 +66,17 @@ def accurate_cost(problem, plan) -> tuple[float, float]:
     return effort_integral(t, u), float(np.max(knot_integration_errors(problem.params, t, x, u)))
 
 
-def problems(links: int, random: int, seed: int):
+def chain_problem(name: str) -> SwingUpProblem:
+    """The swing-up of a named chain at the package's defaults; ``drake_acrobot`` is Drake's
+    examples/acrobot/Acrobot.urdf read back, with the 8 N*m elbow of Drake's own example."""
+    if name == "drake_acrobot":
+        params = replace(read_chain(load_acrobot(urdf_path=drake_acrobot_urdf_path())),
+                         torque_limit=8.0)
+        return SwingUpProblem(params)
+    return SwingUpProblem(reference_chain(name))
+
+
+def problems(links: int, random: int, seed: int, chains=()):
     """(name, problem) of every row."""
     rows = []
     if links == 2:
@@ -78,6 +94,7 @@ def problems(links: int, random: int, seed: int):
                           torque_limit=round(float(rng.uniform(6.0, 15.0)), 1))
         rows.append((f"random {k + 1} m={p.masses} l={p.lengths} |u|<={p.torque_limit[0]:g}",
                      SwingUpProblem(p)))
+    rows += [(f"chain {name}", chain_problem(name)) for name in chains]
     return rows
 
 
@@ -86,13 +103,17 @@ def main(argv=None) -> int:
     parser.add_argument("--links", type=int, default=2)
     parser.add_argument("--random", type=int, default=0)
     parser.add_argument("--seed", type=int, default=7)
-    parser.add_argument("--only", choices=["default", "random"], help="only these rows")
+    parser.add_argument("--chains", nargs="+", default=(),
+                        choices=["drake_acrobot", "dfki_acrobot", "chain_4link", "chain_5link"])
+    parser.add_argument("--only", choices=["default", "random", "chains"],
+                        help="only these rows")
     args = parser.parse_args(argv)
-    rows = problems(args.links, args.random, args.seed)
-    if args.only == "default":
-        rows = [r for r in rows if not r[0].startswith("random")]
-    elif args.only == "random":
-        rows = [r for r in rows if r[0].startswith("random")]
+    rows = problems(args.links, args.random, args.seed, args.chains)
+    if args.only is not None:
+        kinds = {"default": lambda n: not n.startswith(("random", "chain ")),
+                 "random": lambda n: n.startswith("random"),
+                 "chains": lambda n: n.startswith("chain ")}
+        rows = [r for r in rows if kinds[args.only](r[0])]
     print(f"{'problem':<44} {'knots':>5} | {'T s':>5} {'effort':>8} {'worst':>7} {'wall s':>6} | "
           f"{'acc':>8} {'acc err':>7} | {'ref':>8} {'ref T':>5} {'acc err':>7} {'wall s':>6} | "
           f"{'ratio':>6} within")

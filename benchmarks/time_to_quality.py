@@ -12,11 +12,17 @@ table in ``docs/benchmarks.md``), in one run:
   smooth perturbations, N(0, 1) rad on 3 sine modes per angle, seeded), each solve timed
   (CasADi's build included); a solve hits if its accurate cost is within 1 % of the target.
   Its expected time to quality is the total solve time over the hits ("never" without one);
-* the ratio, package over CasADi (<= 1: the package is there sooner).
+* Crocoddyl (``--peers crocoddyl``, :mod:`crocoddyl_peer`): Box-FDDP on RK4 steps of 20 ms
+  from the same random guesses, zero controls; a solve counts as a plan if it converged with
+  its terminal state within the mesh tolerance (1e-2) of the upright, and hits as CasADi's
+  does (its accurate cost, re-solved from its states and controls at the problem's knots);
+* the ratio, package over each peer (<= 1: the package is there sooner).
 
-Needs the ``bench`` extra (``pip install -e '.[bench]'``).
+Needs the ``bench`` extra (``pip install -e '.[bench]'``; Crocoddyl: the pins in
+:mod:`crocoddyl_peer`).
 
     python benchmarks/time_to_quality.py --problem 4 --target 53.99 --starts 24
+    python benchmarks/time_to_quality.py --problem 4 --target 53.99 --peers crocoddyl
 """
 
 from __future__ import annotations
@@ -31,10 +37,10 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from casadi_hs import solve_swingup_casadi  # noqa: E402
 from quality import accurate_cost  # noqa: E402
 
 from drake_acrobot import default_params  # noqa: E402
+from drake_acrobot.params import DEFAULT_MESH_TOLERANCE  # noqa: E402
 from drake_acrobot.swingup import SwingUpProblem, plan_swingup  # noqa: E402
 from drake_acrobot.transcription import hermite_trajectories  # noqa: E402
 
@@ -62,6 +68,60 @@ def random_guess(problem, rng) -> np.ndarray:
     return np.vstack([q, qd])
 
 
+def casadi_start(problem, guess):
+    """One CasADi solve: (seconds, the knots as a plan or None if it failed, a note)."""
+    from casadi_hs import solve_swingup_casadi
+
+    solve = solve_swingup_casadi(problem.params, knots=problem.knots, duration=problem.duration,
+                                 torque_limit=problem.params.torque_limit[0], guess_x=guess)
+    plan = _Plan(problem, solve.X, solve.U) if solve.success else None
+    return solve.build_s + solve.solve_s, plan, "ok" if solve.success else "failed"
+
+
+def crocoddyl_start(problem, guess):
+    """One Box-FDDP solve: (seconds, its states and controls at the problem's knots as a plan,
+    or None if it did not converge near the upright, a note)."""
+    from crocoddyl_peer import solve_swingup_crocoddyl
+
+    solve = solve_swingup_crocoddyl(problem, guess)
+    note = (f"{'converged' if solve.converged else 'not converged'} in {solve.iterations} "
+            f"iterations, terminal error {solve.terminal_error:.1e}")
+    plan = None
+    if solve.converged and solve.terminal_error <= DEFAULT_MESH_TOLERANCE:
+        steps = len(solve.U)
+        at = np.round(np.linspace(0, steps, problem.knots)).astype(int)
+        U = np.vstack([solve.U, solve.U[-1:]])[at]  # the last step's input held to the end
+        plan = _Plan(problem, solve.X[at].T, U.T)
+    return solve.build_s + solve.solve_s, plan, note
+
+
+PEERS = {"casadi": casadi_start, "crocoddyl": crocoddyl_start}
+
+
+def peer_time(name, problem, within, starts, seed):
+    """Run a peer from ``starts`` random guesses; return (total s, hits)."""
+    if name == "crocoddyl":
+        from crocoddyl_peer import model_residual
+
+        residual = model_residual(problem.params)
+        print(f"crocoddyl: Pinocchio's dynamics against the package's: worst {residual:.1e}")
+        if residual > 1e-9:
+            raise SystemExit("crocoddyl: the peer's model disagrees with the package's; "
+                             "install the pins of benchmarks/crocoddyl_peer.py")
+    rng = np.random.default_rng(seed)
+    total, hits = 0.0, 0
+    for j in range(starts):
+        seconds, plan, note = PEERS[name](problem, random_guess(problem, rng))
+        total += seconds
+        cost = float("nan")
+        if plan is not None:
+            hermite_trajectories(problem.params, plan.t, plan.x, plan.u)  # finite knots
+            cost, _ = accurate_cost(problem, plan)
+            hits += cost <= within
+        print(f"{name} start {j + 1}: {seconds:5.2f} s, {note}, accurate {cost:.3f}", flush=True)
+    return total, hits
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--links", type=int, default=2)
@@ -71,6 +131,7 @@ def main(argv=None) -> int:
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--starts", type=int, default=24)
     parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--peers", nargs="+", choices=sorted(PEERS), default=["casadi"])
     args = parser.parse_args(argv)
     problem = SwingUpProblem(default_params(args.links), duration=args.problem)
     within = 1.01 * args.target
@@ -84,31 +145,17 @@ def main(argv=None) -> int:
         print(f"package: {wall:6.2f} s, accurate {cost:.3f} (err {err:.1e})", flush=True)
     hits_ours = [w for w, c in ours if c <= within]
     t_ours = statistics.median(hits_ours) if hits_ours else float("inf")
-    rng = np.random.default_rng(args.seed)
-    total, hits, costs = 0.0, 0, []
-    for j in range(args.starts):
-        guess = random_guess(problem, rng)
-        solve = solve_swingup_casadi(problem.params, knots=problem.knots,
-                                     duration=problem.duration,
-                                     torque_limit=problem.params.torque_limit[0],
-                                     guess_x=guess)
-        total += solve.build_s + solve.solve_s
-        cost = float("nan")
-        if solve.success:
-            plan = _Plan(problem, solve.X, solve.U)
-            hermite_trajectories(problem.params, plan.t, plan.x, plan.u)  # finite knots
-            cost, _ = accurate_cost(problem, plan)
-            hits += cost <= within
-        costs.append(cost)
-        print(f"casadi start {j + 1}: {solve.build_s + solve.solve_s:5.2f} s, "
-              f"{'ok' if solve.success else 'failed'}, accurate {cost:.3f}", flush=True)
-    t_casadi = total / hits if hits else float("inf")
-    ratio = t_ours / t_casadi if np.isfinite(t_casadi) else 0.0
-    print(f"# {args.links}-link {args.problem:g} s, target {args.target:g} (within 1 %: "
-          f"<= {within:.3f}): package {t_ours:.2f} s ({len(hits_ours)}/{len(ours)} plans "
-          f"within); CasADi {hits}/{args.starts} starts within, {total:.2f} s in all, expected "
-          f"{'never' if not hits else f'{t_casadi:.2f} s'}; ratio package/CasADi "
-          f"{'0 (CasADi never)' if not hits else f'{ratio:.2f}'}")
+    summary = [f"# {args.links}-link {args.problem:g} s, target {args.target:g} (within 1 %: "
+               f"<= {within:.3f}): package {t_ours:.2f} s ({len(hits_ours)}/{len(ours)} plans "
+               "within)"]
+    for name in args.peers:
+        total, hits = peer_time(name, problem, within, args.starts, args.seed)
+        t_peer = total / hits if hits else float("inf")
+        summary.append(f"# {name}: {hits}/{args.starts} starts within, {total:.2f} s in all, "
+                       f"expected {'never' if not hits else f'{t_peer:.2f} s'}; ratio "
+                       f"package/{name} "
+                       f"{'0 (never)' if not hits else f'{t_ours / t_peer:.2f}'}")
+    print("\n".join(summary))
     return 0
 
 
