@@ -14,9 +14,11 @@ trajectories sampled on the protocol's time grid), so a sweep ships it to its wo
   differences of the measured angles. For 2-link acrobots with an actuated elbow; it also
   swings up again after a perturbation throws the chain down, which tracking cannot.
 * ``mpc``: re-plans from the measured state at ``MPC_RATE_HZ``: the remaining swing-up solved
-  again (the NumPy Hermite-Simpson transcription, warm-started from the last plan, on
-  ``MPC_KNOTS`` knots), tracked by the TVLQR gains of the original plan in between; each
-  solve's time is recorded against its control period (``solve_times``).
+  again (the NumPy Hermite-Simpson transcription, warm-started from the last plan, at the
+  package's default knot density for the time left), tracked by the TVLQR gains of the
+  original plan in between; a re-plan whose knots miss the nominal dynamics by more than
+  ``MPC_ACCEPT`` is not used; each solve's time is recorded against its control period
+  (``solve_times``).
 """
 
 from __future__ import annotations
@@ -32,7 +34,12 @@ from .params import AcrobotParams, upright_state
 CONTROLLERS = ("tvlqr", "energy", "mpc")
 PLANNED = ("tvlqr", "mpc")  # the controllers that track a swing-up plan
 MPC_RATE_HZ = 20.0  # re-plans a second (of the chain's pendulum time scaled)
-MPC_KNOTS = 21
+MPC_ACCEPT = 0.05
+"""rad, rad/s: a re-plan is tracked only if each of its segments, integrated on its own on the
+nominal model, lands this close to the next knot (5 x the mesh tolerance: a warm-started
+re-plan on uniform knots rarely meets 0.01). Measured on the default 2-link acrobot: re-plans
+on 21 knots without this check failed on its nominal model (the coarse knots do not follow
+its fast elbow turn), docs/benchmarks.md."""
 # Energy shaping, for the DFKI acrobot, scaled to a chain by its pendulum time and torque
 # limit (docs/benchmarks.md has the measurements behind them).
 ENERGY_GAINS = {"k_e": 5.0, "k_p": 50.0, "k_d": 5.0}  # N*m/(J rad/s), 1/s^2, 1/s
@@ -103,45 +110,53 @@ class Replanning:
     """Model-predictive: every ``period`` s re-solve the swing-up from the measured state to the
     upright over the plan's remaining time (at least ``horizon_floor`` s), warm-started from the
     last plan, and track the new plan with the original plan's TVLQR gains; after the plan's
-    end, LQR. ``solve_times`` records every re-plan's wall time (s), against ``period``;
-    ``solve_failures`` counts the re-plans that failed (the last plan is tracked on)."""
+    end, LQR. ``knots``: of every re-plan (None: :func:`~drake_acrobot.swingup.default_knots`
+    for the time left). A re-plan whose knots miss the nominal dynamics by more than
+    ``accept`` (rad, rad/s; None: no check) is not used. ``solve_times`` records every
+    re-plan's wall time (s), against ``period``; ``solve_failures`` counts the re-plans that
+    failed and ``solve_rejections`` those rejected (the last plan is tracked on)."""
 
     params: AcrobotParams
     tracking: Tracking
     period: float
-    knots: int = MPC_KNOTS
+    knots: int | None = None
     horizon_floor: float = 0.3
+    accept: float | None = MPC_ACCEPT
     solve_times: list = field(default_factory=list)
     solve_failures: int = 0
+    solve_rejections: int = 0
     _plan: tuple | None = field(default=None, repr=False)
     _next: float = 0.0
 
     def reset(self) -> None:
         self._plan, self._next = None, 0.0
-        self.solve_times, self.solve_failures = [], 0
+        self.solve_times, self.solve_failures, self.solve_rejections = [], 0, 0
         self.tracking.reset()
 
     def solve_record(self) -> dict:
         """Since the last reset: the re-plans, their median and worst wall time (s; NaN with
-        none), how many took longer than ``period`` (not real-time there) and how many failed."""
+        none), how many took longer than ``period`` (not real-time there), how many failed and
+        how many were rejected as inaccurate."""
         times = np.asarray(self.solve_times, dtype=float)
         some = len(times) > 0
         return {"control_period_s": self.period, "solves": len(times),
                 "solve_median_s": float(np.median(times)) if some else float("nan"),
                 "solve_max_s": float(np.max(times)) if some else float("nan"),
                 "solves_over_period": int(np.sum(times > self.period)),
-                "solves_failed": self.solve_failures}
+                "solves_failed": self.solve_failures, "solves_rejected": self.solve_rejections}
 
     def _replan(self, t: float, x: np.ndarray) -> None:
+        from .accuracy import knot_integration_errors
         from .solvers import solve_program
-        from .swingup import SwingUpProblem
+        from .swingup import SwingUpProblem, default_knots
         from .transcription import HermiteSimpson, hermite_trajectories
 
         remaining = max(self.tracking.t_end - t, self.horizon_floor)
-        problem = SwingUpProblem(self.params, knots=self.knots, duration=remaining)
-        program = HermiteSimpson(problem, self.knots)
+        knots = self.knots or default_knots(self.params, remaining)
+        problem = SwingUpProblem(self.params, knots=knots, duration=remaining)
+        program = HermiteSimpson(problem, knots)
         program.start.evaluator().set_bounds(x, x)  # from where it is now
-        ts = np.linspace(0.0, remaining, self.knots)
+        ts = np.linspace(0.0, remaining, knots)
         if self._plan is None:  # the original plan's remainder as the first guess
             k = np.clip(np.round((t + ts) / self.tracking.dt).astype(int), 0,
                         len(self.tracking.x0) - 1)
@@ -157,11 +172,15 @@ class Replanning:
         out = solve_program(program.prog, "snopt", max_iterations=50, tolerance=1e-6,
                             warm_start=True)
         self.solve_times.append(time.perf_counter() - begin)
-        if out.success:
-            tk, xk, uk = program.samples(out.result)
-            self._plan = (t + tk, xk, uk)
-        else:
+        if not out.success:
             self.solve_failures += 1
+            return
+        tk, xk, uk = program.samples(out.result)
+        if self.accept is not None and not (
+                np.max(knot_integration_errors(self.params, tk, xk, uk)) <= self.accept):
+            self.solve_rejections += 1
+            return
+        self._plan = (t + tk, xk, uk)
 
     def __call__(self, t: float, x) -> np.ndarray:
         x = np.asarray(x, dtype=float)

@@ -446,7 +446,8 @@ def scores(results: Sequence[dict], criteria: Sequence[str] = CRITERIA) -> dict:
             "median_of_case_medians_s": float(np.median([r["solve_median_s"] for r in timed])),
             "max_s": float(max(r["solve_max_s"] for r in timed)),
             "over_period": int(sum(r["solves_over_period"] for r in timed)),
-            "failed": int(sum(r.get("solves_failed", 0) for r in timed))}
+            "failed": int(sum(r.get("solves_failed", 0) for r in timed)),
+            "rejected": int(sum(r.get("solves_rejected", 0) for r in timed))}
     return summary
 
 
@@ -455,8 +456,8 @@ def describe_solves(solves: dict) -> str:
     return (f"re-plans: {solves['count']}, median of the cases' medians "
             f"{solves['median_of_case_medians_s'] * 1e3:.1f} ms, worst {solves['max_s'] * 1e3:.1f} "
             f"ms, against a {solves['control_period_s'] * 1e3:.0f} ms period: "
-            f"{solves['over_period']} longer (not real-time), {solves['failed']} failed (the last "
-            "plan tracked on)")
+            f"{solves['over_period']} longer (not real-time), {solves['failed']} failed and "
+            f"{solves.get('rejected', 0)} too inaccurate to use (the last plan tracked on)")
 
 
 def nominal_upright(params: AcrobotParams) -> np.ndarray:

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import os
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -326,13 +327,33 @@ def test_the_replanning_controller_reports_each_solve_against_its_period():
         assert out["solves"] == 4 and out["control_period_s"] == law.period  # t = 0, .05, .1, .15
         assert 0.0 < out["solve_median_s"] <= out["solve_max_s"]
         assert 0 <= out["solves_over_period"] <= out["solves"]
-        assert out["solves_failed"] < out["solves"]  # its re-plans are solved and used
+        assert out["solves_failed"] + out["solves_rejected"] <= out["solves"]
     summary = scores([out, {**out, "solve_max_s": 1.0, "solves_over_period": 4}], ["model"])
     assert summary["solves"] == {"control_period_s": law.period, "count": 8,
                                  "median_of_case_medians_s": out["solve_median_s"],
                                  "max_s": 1.0, "over_period": out["solves_over_period"] + 4,
-                                 "failed": 2 * out["solves_failed"]}
+                                 "failed": 2 * out["solves_failed"],
+                                 "rejected": 2 * out["solves_rejected"]}
     assert "solves" not in scores([{k: v for k, v in out.items() if "solve" not in k}], ["model"])
+    unchecked = replace(law, accept=None)
+    out = run_case(params, unchecked, nominal, protocol)
+    assert out["solves_rejected"] == 0 and out["solves_failed"] < out["solves"]  # solved, used
+
+
+def test_a_replan_that_misses_the_dynamics_is_not_tracked():
+    from drake_acrobot.controllers import make_controller
+
+    params = dfki_acrobot()
+    law = make_controller("mpc", params, dt=0.002)
+    strict = replace(law, accept=0.0)  # no plan's knots integrate exactly: every one rejected
+    strict.reset()
+    rng = np.random.default_rng(3)
+    for t in (0.0, 0.05, 0.1):
+        x = law.tracking.x0[round(t / 0.002)] + rng.normal(0.0, 0.05, 4)
+        np.testing.assert_array_equal(strict(t, x), law.tracking(t, x))
+    record = strict.solve_record()
+    assert record["solves"] == 3
+    assert record["solves_rejected"] + record["solves_failed"] == 3
 
 
 def test_every_planned_controller_lands_the_dfki_acrobot_on_its_nominal_model():
