@@ -171,16 +171,16 @@ class Replanning:
         begin = time.perf_counter()
         out = solve_program(program.prog, "snopt", max_iterations=50, tolerance=1e-6,
                             warm_start=True)
-        self.solve_times.append(time.perf_counter() - begin)
+        tk, xk, uk = program.samples(out.result)
+        accurate = out.success and (self.accept is None or bool(
+            np.max(knot_integration_errors(self.params, tk, xk, uk)) <= self.accept))
+        self.solve_times.append(time.perf_counter() - begin)  # the check is part of it
         if not out.success:
             self.solve_failures += 1
-            return
-        tk, xk, uk = program.samples(out.result)
-        if self.accept is not None and not (
-                np.max(knot_integration_errors(self.params, tk, xk, uk)) <= self.accept):
+        elif not accurate:
             self.solve_rejections += 1
-            return
-        self._plan = (t + tk, xk, uk)
+        else:
+            self._plan = (t + tk, xk, uk)
 
     def __call__(self, t: float, x) -> np.ndarray:
         x = np.asarray(x, dtype=float)
