@@ -36,10 +36,10 @@ PLANNED = ("tvlqr", "mpc")  # the controllers that track a swing-up plan
 MPC_RATE_HZ = 20.0  # re-plans a second (of the chain's pendulum time scaled)
 MPC_ACCEPT = 0.05
 """rad, rad/s: a re-plan is tracked only if each of its segments, integrated on its own on the
-nominal model, lands this close to the next knot (5 x the mesh tolerance: a warm-started
-re-plan on uniform knots rarely meets 0.01). Measured on the default 2-link acrobot: re-plans
-on 21 knots without this check failed on its nominal model (the coarse knots do not follow
-its fast elbow turn), docs/benchmarks.md."""
+nominal model, lands this close to the next knot (5 x the mesh tolerance, the only value
+measured: on nominal runs the re-plans' worst segments were 0.1-0.5 mid-swing, mostly below
+0.01 near the end). Without it, and on 21 knots, the default 2-link acrobot fell even on its
+nominal model (docs/benchmarks.md)."""
 # Energy shaping, for the DFKI acrobot, scaled to a chain by its pendulum time and torque
 # limit (docs/benchmarks.md has the measurements behind them).
 ENERGY_GAINS = {"k_e": 5.0, "k_p": 50.0, "k_d": 5.0}  # N*m/(J rad/s), 1/s^2, 1/s
