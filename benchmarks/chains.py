@@ -24,10 +24,16 @@ from drake_acrobot.plant import load_acrobot, read_chain
 from drake_acrobot.swingup import SwingUpProblem, plan_swingup
 
 
+def drake_acrobot_params():
+    """Drake's examples/acrobot/Acrobot.urdf read back, with the 8 N*m elbow of Drake's own
+    example."""
+    return replace(read_chain(load_acrobot(urdf_path=drake_acrobot_urdf_path())),
+                   torque_limit=8.0)
+
+
 def cases():
     """(name, problem, solver) of every row."""
-    drake = replace(read_chain(load_acrobot(urdf_path=drake_acrobot_urdf_path())),
-                    torque_limit=8.0)
+    drake = drake_acrobot_params()
     rows = []
     for solver in ("snopt", "ipopt"):
         rows.append((f"drake acrobot, Drake's setting ({solver})",

@@ -37,8 +37,7 @@ import numpy as np
 
 from drake_acrobot import AcrobotParams, default_params
 from drake_acrobot.accuracy import effort_integral, knot_integration_errors
-from drake_acrobot.chains import drake_acrobot_urdf_path, reference_chain
-from drake_acrobot.plant import load_acrobot, read_chain
+from drake_acrobot.chains import reference_chain
 from drake_acrobot.solvers import solve_program
 from drake_acrobot.strategy import Strategy
 from drake_acrobot.swingup import SwingUpProblem, plan_swingup
@@ -67,12 +66,12 @@ def accurate_cost(problem, plan) -> tuple[float, float]:
 
 
 def chain_problem(name: str) -> SwingUpProblem:
-    """The swing-up of a named chain at the package's defaults; ``drake_acrobot`` is Drake's
-    examples/acrobot/Acrobot.urdf read back, with the 8 N*m elbow of Drake's own example."""
+    """The swing-up of a named chain at the package's defaults; ``drake_acrobot``:
+    :func:`chains.drake_acrobot_params`."""
     if name == "drake_acrobot":
-        params = replace(read_chain(load_acrobot(urdf_path=drake_acrobot_urdf_path())),
-                         torque_limit=8.0)
-        return SwingUpProblem(params)
+        from chains import drake_acrobot_params  # benchmarks/chains.py, beside this script
+
+        return SwingUpProblem(drake_acrobot_params())
     return SwingUpProblem(reference_chain(name))
 
 

@@ -171,9 +171,11 @@ class Replanning:
         begin = time.perf_counter()
         out = solve_program(program.prog, "snopt", max_iterations=50, tolerance=1e-6,
                             warm_start=True)
-        tk, xk, uk = program.samples(out.result)
-        accurate = out.success and (self.accept is None or bool(
-            np.max(knot_integration_errors(self.params, tk, xk, uk)) <= self.accept))
+        accurate = False
+        if out.success:
+            tk, xk, uk = program.samples(out.result)
+            accurate = self.accept is None or bool(
+                np.max(knot_integration_errors(self.params, tk, xk, uk)) <= self.accept)
         self.solve_times.append(time.perf_counter() - begin)  # the check is part of it
         if not out.success:
             self.solve_failures += 1

@@ -457,7 +457,7 @@ def describe_solves(solves: dict) -> str:
             f"{solves['median_of_case_medians_s'] * 1e3:.1f} ms, worst {solves['max_s'] * 1e3:.1f} "
             f"ms, against a {solves['control_period_s'] * 1e3:.0f} ms period: "
             f"{solves['over_period']} longer (not real-time), {solves['failed']} failed and "
-            f"{solves.get('rejected', 0)} too inaccurate to use (the last plan tracked on)")
+            f"{solves['rejected']} too inaccurate to use (the last plan tracked on)")
 
 
 def nominal_upright(params: AcrobotParams) -> np.ndarray:
