@@ -88,7 +88,8 @@ def check_dynamics(params, points: int = 20, seed: int = 0) -> float:
 @dataclass(frozen=True)
 class CasadiSolve:
     """One CasADi solve: success, cost (N^2 m^2 s), IPOPT iterations, the time CasADi took
-    to build the problem and IPOPT's solve time (s), and the knots X (nx, K), U (nu, K)."""
+    to build the problem and IPOPT's solve time (s), the knots X (nx, K), U (nu, K) and the
+    duration (s)."""
 
     success: bool
     cost: float
@@ -97,25 +98,29 @@ class CasadiSolve:
     solve_s: float
     X: np.ndarray
     U: np.ndarray
+    duration: float
 
 
 def solve_swingup_casadi(params, *, knots=41, duration=4.0, torque_limit=10.0,
-                         guess_x=None, guess_u=None, print_level=0) -> CasadiSolve:
-    """Min-effort swing-up, fixed duration, from the straight line (or the guess given)."""
+                         guess_x=None, guess_u=None, free=None, print_level=0) -> CasadiSolve:
+    """Min-effort swing-up from the straight line (or the guess given): of fixed ``duration``
+    (s), or with ``free = (lo, hi)`` of a duration free in [lo, hi] s, one more variable,
+    started at ``duration`` (the knot spacing ``T / (K - 1)`` then symbolic)."""
     begin = time.perf_counter()
     n, nu, K = params.n_links, params.n_inputs, knots
     f = closed_form_dynamics(params)
-    h = duration / (K - 1)
+    T = ca.SX.sym("T") if free is not None else duration
+    h = T / (K - 1)
     X, U = ca.SX.sym("X", 2 * n, K), ca.SX.sym("U", nu, K)
     F = f.map(K)(X, U)  # every knot's dynamics, once
     Xc = (X[:, :-1] + X[:, 1:]) / 2 + h / 8 * (F[:, :-1] - F[:, 1:])
     Xdc = 1.5 / h * (X[:, 1:] - X[:, :-1]) - (F[:, :-1] + F[:, 1:]) / 4
     defects = Xdc - f.map(K - 1)(Xc, (U[:, :-1] + U[:, 1:]) / 2)
-    w = np.full(K, h)
-    w[[0, -1]] = h / 2
-    cost = ca.sum2(ca.sum1(U ** 2) * w[None, :])
-    solver = ca.nlpsol("swingup", "ipopt",
-                       {"x": ca.vertcat(ca.vec(X), ca.vec(U)), "f": cost, "g": ca.vec(defects)},
+    w = np.full(K, 1.0)
+    w[[0, -1]] = 0.5
+    cost = h * ca.sum2(ca.sum1(U ** 2) * w[None, :])
+    z = ca.vertcat(ca.vec(X), ca.vec(U), *([T] if free is not None else []))
+    solver = ca.nlpsol("swingup", "ipopt", {"x": z, "f": cost, "g": ca.vec(defects)},
                        {"print_time": False, "ipopt": {"print_level": print_level,
                                                        "max_iter": 3000}})
     x0, xf = np.zeros(2 * n), np.zeros(2 * n)
@@ -129,14 +134,18 @@ def solve_swingup_casadi(params, *, knots=41, duration=4.0, torque_limit=10.0,
     s = np.linspace(0.0, 1.0, K)
     gx = guess_x if guess_x is not None else np.outer(x0, 1 - s) + np.outer(xf, s)
     gu = guess_u if guess_u is not None else np.zeros((nu, K))
-    def flat(a, b):  # CasADi's vec() order: column-major, X then U
-        return np.concatenate([a.ravel(order="F"), b.ravel(order="F")])
+    def flat(a, b, t):  # CasADi's vec() order: column-major, X then U (then T)
+        return np.concatenate([a.ravel(order="F"), b.ravel(order="F"),
+                               [t] if free is not None else []])
 
+    lo, hi = free if free is not None else (duration, duration)
     built = time.perf_counter()
-    sol = solver(x0=flat(gx, gu), lbx=flat(lx, lu), ubx=flat(ux, uu), lbg=0, ubg=0)
+    sol = solver(x0=flat(gx, gu, duration), lbx=flat(lx, lu, lo), ubx=flat(ux, uu, hi),
+                 lbg=0, ubg=0)
     solve_s = time.perf_counter() - built
     stats = solver.stats()
     z = np.array(sol["x"]).ravel()
     return CasadiSolve(bool(stats["success"]), float(sol["f"]), int(stats["iter_count"]),
                        built - begin, solve_s, z[: 2 * n * K].reshape(2 * n, K, order="F"),
-                       z[2 * n * K:].reshape(nu, K, order="F"))
+                       z[2 * n * K:(2 * n + nu) * K].reshape(nu, K, order="F"),
+                       float(z[-1]) if free is not None else float(duration))

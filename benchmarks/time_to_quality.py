@@ -9,7 +9,8 @@ table in ``docs/benchmarks.md``), in one run:
   ("never" if none does);
 * CasADi: the same Hermite-Simpson transcription with an exact Hessian
   (:mod:`casadi_hs`, IPOPT), from ``--starts`` random initial guesses (the straight line plus
-  smooth perturbations, N(0, 1) rad on 3 sine modes per angle, seeded), each solve timed
+  smooth perturbations, N(0, 1) rad on 3 sine modes per angle, seeded; with ``--free LO HI``
+  the duration is one more variable, each start's drawn uniformly in [LO, HI]), each solve timed
   (CasADi's build included); a solve hits if its accurate cost is within 1 % of the target.
   Its expected time to quality is the total solve time over the hits ("never" without one);
 * Crocoddyl (``--peers crocoddyl``, :mod:`crocoddyl_peer`): Box-FDDP on RK4 steps of 20 ms
@@ -23,6 +24,7 @@ Needs the ``bench`` extra (``pip install -e '.[bench]'``; Crocoddyl: the pins in
 
     python benchmarks/time_to_quality.py --problem 4 --target 53.99 --starts 24
     python benchmarks/time_to_quality.py --problem 4 --target 53.99 --peers crocoddyl
+    python benchmarks/time_to_quality.py --free 2 6 --target 26.96
 """
 
 from __future__ import annotations
@@ -48,15 +50,25 @@ from drake_acrobot.transcription import hermite_trajectories  # noqa: E402
 class _Plan:
     """The knots of a CasADi solve, as :func:`quality.accurate_cost` takes a plan."""
 
-    def __init__(self, problem, X, U):
-        self.t = np.linspace(0.0, problem.duration, X.shape[1])
+    def __init__(self, X, U, duration):
+        self.t = np.linspace(0.0, duration, X.shape[1])
         self.x, self.u = X.T, U.T
-        self.duration_s, self.knots = problem.duration, X.shape[1]
+        self.duration_s, self.knots = duration, X.shape[1]
 
 
-def random_guess(problem, rng) -> np.ndarray:
-    """The straight line plus N(0, 1) rad on 3 sine modes per angle; speeds its derivative."""
+def free_bounds(problem):
+    """(lo, hi) s of a free-duration problem, None for a fixed one."""
+    return None if problem.duration is not None else (problem.min_duration,
+                                                      problem.max_duration)
+
+
+def random_guess(problem, rng) -> tuple[np.ndarray, float]:
+    """(states, duration): the straight line plus N(0, 1) rad on 3 sine modes per angle,
+    speeds its derivative, over the problem's duration (free: one drawn uniformly from its
+    bounds)."""
     n, K, T = problem.params.n_links, problem.knots, problem.duration
+    if T is None:
+        T = float(rng.uniform(problem.min_duration, problem.max_duration))
     t = np.linspace(0.0, T, K)
     s = t / T
     q = np.outer(problem.x_goal[:n], s)
@@ -65,17 +77,20 @@ def random_guess(problem, rng) -> np.ndarray:
         a = rng.normal(0.0, 1.0, n)
         q += np.outer(a, np.sin(k * np.pi * s))
         qd += np.outer(a, k * np.pi / T * np.cos(k * np.pi * s))
-    return np.vstack([q, qd])
+    return np.vstack([q, qd]), T
 
 
 def casadi_start(problem, guess):
     """One CasADi solve: (seconds, the knots as a plan or None if it failed, a note)."""
     from casadi_hs import solve_swingup_casadi
 
-    solve = solve_swingup_casadi(problem.params, knots=problem.knots, duration=problem.duration,
-                                 torque_limit=problem.params.torque_limit[0], guess_x=guess)
-    plan = _Plan(problem, solve.X, solve.U) if solve.success else None
-    return solve.build_s + solve.solve_s, plan, "ok" if solve.success else "failed"
+    guess_x, T = guess
+    solve = solve_swingup_casadi(problem.params, knots=problem.knots, duration=T,
+                                 torque_limit=problem.params.torque_limit[0], guess_x=guess_x,
+                                 free=free_bounds(problem))
+    plan = _Plan(solve.X, solve.U, solve.duration) if solve.success else None
+    note = "ok" if solve.success else "failed"
+    return solve.build_s + solve.solve_s, plan, f"{note}, T = {solve.duration:.2f} s"
 
 
 def crocoddyl_start(problem, guess):
@@ -83,7 +98,7 @@ def crocoddyl_start(problem, guess):
     or None if it did not converge near the upright, a note)."""
     from crocoddyl_peer import solve_swingup_crocoddyl
 
-    solve = solve_swingup_crocoddyl(problem, guess)
+    solve = solve_swingup_crocoddyl(problem, guess[0])
     note = (f"{'converged' if solve.converged else 'not converged'} in {solve.iterations} "
             f"iterations, terminal error {solve.terminal_error:.1e}")
     plan = None
@@ -91,7 +106,7 @@ def crocoddyl_start(problem, guess):
         steps = len(solve.U)
         at = np.round(np.linspace(0, steps, problem.knots)).astype(int)
         U = np.vstack([solve.U, solve.U[-1:]])[at]  # the last step's input held to the end
-        plan = _Plan(problem, solve.X[at].T, U.T)
+        plan = _Plan(solve.X[at].T, U.T, problem.duration)
     return solve.build_s + solve.solve_s, plan, note
 
 
@@ -126,6 +141,8 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--links", type=int, default=2)
     parser.add_argument("--problem", type=float, default=4.0, help="the fixed duration, s")
+    parser.add_argument("--free", type=float, nargs=2, metavar=("LO", "HI"),
+                        help="a free duration in [LO, HI] s instead (CasADi only)")
     parser.add_argument("--target", type=float, required=True,
                         help="the best accurate optimum known, N^2 m^2 s")
     parser.add_argument("--repeats", type=int, default=3)
@@ -133,7 +150,14 @@ def main(argv=None) -> int:
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--peers", nargs="+", choices=sorted(PEERS), default=["casadi"])
     args = parser.parse_args(argv)
-    problem = SwingUpProblem(default_params(args.links), duration=args.problem)
+    if args.free and "crocoddyl" in args.peers:
+        parser.error("--free: Crocoddyl's horizon is a fixed number of steps; use --peers casadi")
+    if args.free:
+        problem = SwingUpProblem(default_params(args.links), duration=None,
+                                 min_duration=args.free[0], max_duration=args.free[1])
+    else:
+        problem = SwingUpProblem(default_params(args.links), duration=args.problem)
+    label = f"free {args.free[0]:g}-{args.free[1]:g} s" if args.free else f"{args.problem:g} s"
     within = 1.01 * args.target
     ours = []
     for _ in range(args.repeats):
@@ -142,10 +166,11 @@ def main(argv=None) -> int:
         wall = time.perf_counter() - begin
         cost, err = accurate_cost(problem, plan)
         ours.append((wall, cost))
-        print(f"package: {wall:6.2f} s, accurate {cost:.3f} (err {err:.1e})", flush=True)
+        print(f"package: {wall:6.2f} s, T = {plan.duration_s:.2f} s, accurate {cost:.3f} "
+              f"(err {err:.1e})", flush=True)
     hits_ours = [w for w, c in ours if c <= within]
     t_ours = statistics.median(hits_ours) if hits_ours else float("inf")
-    summary = [f"# {args.links}-link {args.problem:g} s, target {args.target:g} (within 1 %: "
+    summary = [f"# {args.links}-link {label}, target {args.target:g} (within 1 %: "
                f"<= {within:.3f}): package {t_ours:.2f} s ({len(hits_ours)}/{len(ours)} plans "
                "within)"]
     for name in args.peers:
