@@ -19,20 +19,48 @@ trajectories sampled on the protocol's time grid), so a sweep ships it to its wo
   original plan in between; a re-plan whose knots miss the nominal dynamics by more than
   ``MPC_ACCEPT`` is not used; each solve's time is recorded against its control period
   (``solve_times``).
+* ``adaptive``: ``tvlqr`` for the first ``ADAPTIVE_FRACTION`` of the swing, recording the
+  measured angles and the commanded torques; then the chain is identified from them by
+  least squares (:mod:`drake_acrobot.identification`) and, if the nominal chain does not
+  explain them, the rest of the swing is planned again on the identified chain and tracked
+  by TVLQR and LQR designed on it (one re-plan, seconds long: not real-time).
+* ``adaptive-energy``: ``energy``, identifying the chain the same way on its first
+  ``ADAPTIVE_FRACTION`` of the chain's pendulum time and then going on with the identified
+  chain's feedback linearization, energy and LQR (milliseconds: no re-plan).
+
+The adaptive controllers, too, are designed on the nominal chain alone: what they learn of the
+true one comes from the run's own measurements.
 """
 
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from .dynamics import actuation_matrix
 from .errors import ProblemError
 from .params import AcrobotParams, upright_state
 
-CONTROLLERS = ("tvlqr", "energy", "mpc")
-PLANNED = ("tvlqr", "mpc")  # the controllers that track a swing-up plan
+CONTROLLERS = ("tvlqr", "energy", "mpc", "adaptive", "adaptive-energy")
+PLANNED = ("tvlqr", "mpc", "adaptive")  # the controllers that track a swing-up plan
+ADAPTIVE_FRACTION = 0.25
+"""The ``adaptive`` controller identifies the chain on this fraction of the plan's swing."""
+ADAPTIVE_GAIN = 0.4
+"""... and uses the identified chain only if its torque residual on that data is below this
+times the nominal chain's (else the data do not say the nominal model is wrong, or say it is
+wrong in a way the chain cannot represent). Measured on the protocol's cases: parameter
+errors and latency leave 0.0003-0.02 of the nominal residual, the rotor inertia (which the
+chain cannot represent) 0.28-0.31, a slow motor (k 0.1-0.4) 0.52-0.64, torque noise about 1;
+at 0.7 ``adaptive-energy`` took the slow motor for a latency and lost 4 of its 21 levels."""
+ADAPTIVE_LATENCY = 0.05
+"""s: ``adaptive-energy`` also estimates the measurement's latency, up to this (for the DFKI
+acrobot's pendulum time; scaled), and predicts the state across it."""
+ADAPTIVE_DENSITY = 3
+"""... and re-plans the rest of the swing on this many times the package's default knot
+density (measured, default 2-link, from 1 s: at 1 x and 2 x the re-plan's worst segment
+missed the identified dynamics by 0.52 and 0.03-0.16 rad; at 3 x by 0.006-0.044)."""
 MPC_RATE_HZ = 20.0  # re-plans a second (of the chain's pendulum time scaled)
 MPC_ACCEPT = 0.05
 """rad, rad/s: a re-plan is tracked only if each of its segments, integrated on its own on the
@@ -88,13 +116,14 @@ class Tracking:
 
 def tracking_for(params: AcrobotParams, plan, dt: float) -> Tracking:
     """The TVLQR + LQR closed loop of ``plan`` (:func:`drake_acrobot.control.design_tracking`),
-    sampled every ``dt`` s."""
+    sampled every ``dt`` s from the plan's start (its time 0 the plan's first knot)."""
     from .control import design_tracking
 
     tracker = design_tracking(params, plan)
     r = tracker.result
-    t_end = tracker.t_end
-    times = np.arange(0.0, t_end + dt / 2, dt)
+    t0 = plan.x_trajectory.start_time()
+    t_end = tracker.t_end - t0
+    times = t0 + np.arange(0.0, t_end + dt / 2, dt)
     return Tracking(
         n=params.n_links, dt=dt, t_end=t_end,
         x0=np.array([r.x0.value(t).ravel() for t in times]),
@@ -243,7 +272,10 @@ class EnergyShaping:
         return x
 
     def __call__(self, t: float, x) -> np.ndarray:
-        x = self._estimate(t, np.asarray(x, dtype=float))
+        return self.law(self._estimate(t, np.asarray(x, dtype=float)))
+
+    def law(self, x: np.ndarray) -> np.ndarray:
+        """The torque at the estimated state ``x`` (switching between swinging and balancing)."""
         e = _wrap(x - self.x_up, 2)
         cost = float(e @ self.S @ e)
         self._balancing = cost < (self.leave if self._balancing else self.enter)
@@ -258,6 +290,198 @@ class EnergyShaping:
         y = -self.k_p * (q2 - reference) - self.k_d * v[1]
         u = (y + M_inv[0, 1] * h[0]) / M_inv[1, 1] + h[1] - self.k_e * (E - self.E_up) * v[1]
         return np.clip(np.array([u]), -self.limits, self.limits)
+
+
+def identify(params: AcrobotParams, seen: list, x: np.ndarray, dt: float,
+             gain: float = ADAPTIVE_GAIN, max_lag: int = 0
+             ) -> tuple[AcrobotParams | None, dict]:
+    """The chain identified from ``seen`` (``(t, x, u)`` of every control step so far) and the
+    state ``x`` now: (its params, or None where the nominal chain should stay; a record of the
+    fit and why). The identified chain is used only if the nominal one misses the data by
+    more than 1 % of the largest effort limit (RMS) and the fit's residual is below ``gain``
+    times the nominal's. ``max_lag``: also estimate the measurement's latency, up to this
+    many steps (``record["lag"]``; :func:`~drake_acrobot.identification.fit_latency`)."""
+    from .identification import fit_latency
+
+    n = params.n_links
+    qs = np.array([s[1][:n] for s in seen] + [x[:n]])
+    us = np.array([s[2] for s in seen])
+    est = fit_latency(params, qs, us, dt, max_lag)
+    record = {"residual": est.residual, "nominal_residual": est.nominal_residual,
+              "lag": est.lag}
+    if est.nominal_residual <= 0.01 * max(params.effort_limits):
+        record["why"] = "the nominal chain explains the data"
+    elif est.params is None:
+        record["why"] = "no physical chain has the fitted parameters"
+    elif not est.residual < gain * est.nominal_residual:
+        record["why"] = "the fit is not clearly better than the nominal chain"
+    else:
+        record["params"] = est.params.to_dict()
+        return est.params, record
+    return None, record
+
+
+@dataclass
+class Adaptive:
+    """Identify, re-plan, track: the nominal plan's tracking for its first ``t_id`` s while
+    recording what is measured and commanded; then the chain is identified from that
+    (:func:`identify`) and, where the data say the nominal chain is wrong, the rest of the
+    swing-up is planned again on the identified chain from the measured state (warm-started
+    from the nominal plan's remainder, at ``density`` times the default knot density) and
+    tracked by TVLQR, then LQR, both designed on the identified chain. Otherwise, or if that
+    plan fails or misses the identified dynamics by more than ``accept``, the nominal tracking
+    goes on. ``record`` says what happened: the fit, and the wall time of identifying and
+    re-planning (s), which the simulation waits for (not real-time: seconds, mid-swing)."""
+
+    params: AcrobotParams
+    tracking: Tracking
+    t_id: float
+    gain: float = ADAPTIVE_GAIN
+    accept: float = MPC_ACCEPT
+    density: int = ADAPTIVE_DENSITY
+    record: dict = field(default_factory=dict)
+    _seen: list = field(default_factory=list, repr=False)
+    _active: Tracking | None = field(default=None, repr=False)
+    _t0: float | None = None
+
+    def reset(self) -> None:
+        self.record, self._seen, self._active, self._t0 = {}, [], None, None
+
+    def solve_record(self) -> dict:
+        """The identification's outcome: used or not, why, the fit's residuals and the wall time
+        of identifying and re-planning (s)."""
+        return {"adaptive": dict(self.record)}
+
+    def _identify(self, t: float, x: np.ndarray) -> None:
+        begin = time.perf_counter()
+        params, record = identify(self.params, self._seen, x, self.tracking.dt, self.gain)
+        self.record.update(record, t_id=t)
+        if params is not None:
+            self._active = self._replan(params, t, x)
+        self.record["used"] = self._active is not None
+        self.record["seconds"] = time.perf_counter() - begin
+        self._t0 = t
+
+    def _replan(self, params: AcrobotParams, t: float, x: np.ndarray) -> Tracking | None:
+        from types import SimpleNamespace
+
+        from .accuracy import knot_integration_errors
+        from .solvers import solve_program
+        from .swingup import SwingUpProblem, default_knots
+        from .transcription import HermiteSimpson, hermite_trajectories
+
+        tr = self.tracking
+        remaining = max(tr.t_end - t, 0.3)
+        knots = self.density * (default_knots(params, remaining) - 1) + 1
+        program = HermiteSimpson(SwingUpProblem(params, knots=knots, duration=remaining), knots)
+        program.start.evaluator().set_bounds(x, x)
+        ts = np.linspace(0.0, remaining, knots)
+        k = np.clip(np.round((t + ts) / tr.dt).astype(int), 0, len(tr.x0) - 1)
+        guess_x = tr.x0[k].copy()
+        guess_x[0] = x
+        program.set_initial_trajectory(*hermite_trajectories(params, ts, guess_x, tr.u0[k]))
+        out = solve_program(program.prog, "snopt", max_iterations=500, tolerance=1e-6,
+                            warm_start=True)
+        if not out.success:
+            self.record["why"] = f"re-plan failed: {out.status}"
+            return None
+        tk, xk, uk = program.samples(out.result)
+        worst = float(np.max(knot_integration_errors(params, tk, xk, uk)))
+        self.record["replan_worst_segment"] = worst
+        if worst > self.accept:
+            self.record["why"] = "re-plan misses the identified dynamics"
+            return None
+        x_traj, u_traj = hermite_trajectories(params, tk, xk, uk)
+        return tracking_for(params, SimpleNamespace(x_trajectory=x_traj, u_trajectory=u_traj),
+                            tr.dt)
+
+    def __call__(self, t: float, x) -> np.ndarray:
+        x = np.asarray(x, dtype=float)
+        if self._t0 is None and t >= self.t_id - 1e-12 and self._seen:
+            self._identify(t, x)
+        if self._t0 is None:
+            u = self.tracking(t, x)
+            self._seen.append((t, x.copy(), u.copy()))
+            return u
+        if self._active is None:
+            return self.tracking(t, x)
+        return self._active(t - self._t0, x)
+
+
+@dataclass
+class AdaptiveEnergy:
+    """``energy`` that identifies the chain on its first ``t_id`` s of swinging (as
+    :class:`Adaptive` does, :func:`identify`) and, where the data say the nominal chain is
+    wrong, goes on with the partial feedback linearization, the upright's energy and the LQR
+    of the identified chain (the nominal gains kept). ``record`` says what happened."""
+
+    energy: EnergyShaping
+    params: AcrobotParams
+    t_id: float
+    dt: float
+    gain: float = ADAPTIVE_GAIN
+    max_lag: int = 0
+    record: dict = field(default_factory=dict)
+    _seen: list = field(default_factory=list, repr=False)
+    _done: bool = False
+    _now: EnergyShaping | None = field(default=None, repr=False)
+    _lag: int = 0
+    _f: object = field(default=None, repr=False)
+    _sent: list = field(default_factory=list, repr=False)
+
+    def reset(self) -> None:
+        """Back to the nominal chain's law (``energy`` itself is never changed)."""
+        self._now = replace(self.energy)
+        self._now.reset()
+        self.record, self._seen, self._done = {}, [], False
+        self._lag, self._f, self._sent = 0, None, []
+
+    def _predict(self, x: np.ndarray) -> np.ndarray:
+        """``x``, measured ``_lag`` steps late, carried to now through the identified chain
+        under the torques sent since (RK4 at the control step)."""
+        h, B = self.dt, actuation_matrix(self.params)
+        for u in self._sent[-self._lag:]:
+            tau = B @ u
+            k1 = self._f(x, tau)
+            k2 = self._f(x + h / 2 * k1, tau)
+            k3 = self._f(x + h / 2 * k2, tau)
+            k4 = self._f(x + h * k3, tau)
+            x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        return x
+
+    def solve_record(self) -> dict:
+        return {"adaptive": dict(self.record)}
+
+    def _identify(self, t: float, x: np.ndarray) -> None:
+        from .robustness import TruePlant
+
+        begin = time.perf_counter()
+        params, record = identify(self.params, self._seen, x, self.dt, self.gain,
+                                  max_lag=self.max_lag)
+        self.record.update(record, t_id=t, used=params is not None)
+        if params is not None:
+            new = energy_shaping_for(params)
+            self._now = replace(self._now, dynamics=new.dynamics, K=new.K, S=new.S,
+                                E_up=new.E_up, enter=new.enter, leave=new.leave)
+            self._lag = record["lag"]
+            self._f = TruePlant.nominal(params).dynamics()
+        self.record["seconds"] = time.perf_counter() - begin
+        self._done = True
+
+    def __call__(self, t: float, x) -> np.ndarray:
+        x = np.asarray(x, dtype=float)
+        if self._now is None:
+            self.reset()
+        if not self._done and t >= self.t_id - 1e-12 and self._seen:
+            self._identify(t, x)
+        x = self._now._estimate(t, x)
+        if self._lag:
+            x = self._predict(x)
+        u = self._now.law(x)
+        if not self._done:
+            self._seen.append((t, x.copy(), u.copy()))
+        self._sent = (self._sent + [u])[-max(self.max_lag, 1):]
+        return u
 
 
 def energy_shaping_for(params: AcrobotParams) -> EnergyShaping:
@@ -297,8 +521,9 @@ def check_controller(name: str, params: AcrobotParams) -> None:
     applies to ``params``: before any work is done."""
     if name not in CONTROLLERS:
         raise ProblemError(f"unknown controller {name!r}; choose one of {', '.join(CONTROLLERS)}")
-    if name == "energy" and (params.n_links != 2 or tuple(params.actuated_joints) != (2,)):
-        raise ProblemError("the energy controller is for 2-link acrobots driven at the elbow "
+    elbow_driven = params.n_links == 2 and tuple(params.actuated_joints) == (2,)
+    if name in ("energy", "adaptive-energy") and not elbow_driven:
+        raise ProblemError(f"the {name} controller is for 2-link acrobots driven at the elbow "
                            f"(this chain: {params.n_links} links, actuated joints "
                            f"{list(params.actuated_joints)})")
 
@@ -310,6 +535,14 @@ def make_controller(name: str, params: AcrobotParams, *, dt: float, plan=None,
     check_controller(name, params)
     if name == "energy":
         return energy_shaping_for(params)
+    if name == "adaptive-energy":
+        from .swingup import default_duration
+
+        scale = default_duration(params)
+        t_id = round(ADAPTIVE_FRACTION * scale / dt) * dt
+        max_lag = round(ADAPTIVE_LATENCY * scale / 2.0 / dt)  # 2 s: the DFKI acrobot's
+        return AdaptiveEnergy(energy_shaping_for(params), params, t_id=t_id, dt=dt,
+                              max_lag=max_lag)
     if plan is None:
         from .swingup import SwingUpProblem, plan_swingup
 
@@ -325,8 +558,11 @@ def make_controller(name: str, params: AcrobotParams, *, dt: float, plan=None,
     if name == "mpc":
         period = max(dt, round(1.0 / MPC_RATE_HZ * scale / 2.0 / dt) * dt)
         return Replanning(params, tracking, period)
+    if name == "adaptive":
+        return Adaptive(params, tracking, t_id=round(ADAPTIVE_FRACTION * tracking.t_end / dt) * dt)
     return tracking
 
 
-__all__ = ["CONTROLLERS", "PLANNED", "EnergyShaping", "Replanning", "Tracking",
-           "check_controller", "energy_shaping_for", "make_controller", "tracking_for"]
+__all__ = ["CONTROLLERS", "PLANNED", "Adaptive", "AdaptiveEnergy", "EnergyShaping", "Replanning",
+           "Tracking", "check_controller", "energy_shaping_for", "identify", "make_controller",
+           "tracking_for"]

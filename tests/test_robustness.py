@@ -303,14 +303,16 @@ def test_the_energy_controller_swings_the_dfki_acrobot_up_and_balances_it():
     assert np.all(error[-500:] < 0.01)  # upright for the last second, not passing through
 
 
+@pytest.mark.parametrize("name", ["energy", "adaptive-energy"])
 @pytest.mark.parametrize("argv", [["--links", "3"], ["--links", "2", "--actuated", "1"]])
-def test_the_energy_controller_refuses_other_chains_before_any_work(capsys, tmp_path, argv):
+def test_the_energy_controllers_refuse_other_chains_before_any_work(capsys, tmp_path, argv,
+                                                                    name):
     from drake_acrobot.cli import main
 
     out = tmp_path / "rb"
-    assert main(["robustness", *argv, "--controller", "energy", "--out", str(out)]) == 2
+    assert main(["robustness", *argv, "--controller", name, "--out", str(out)]) == 2
     err = capsys.readouterr().err
-    assert "energy controller is for 2-link acrobots" in err and len(err.splitlines()) == 1
+    assert f"{name} controller is for 2-link acrobots" in err and len(err.splitlines()) == 1
     assert not out.exists() and list(tmp_path.iterdir()) == []
 
 
