@@ -104,6 +104,11 @@ class Tracking:
     def reset(self) -> None:
         """Nothing to forget: the law is a function of (t, x) alone."""
 
+    def reference(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The plan's (x, u) samples nearest to ``times`` (s; clipped to the plan)."""
+        k = np.clip(np.round(np.asarray(times) / self.dt).astype(int), 0, len(self.x0) - 1)
+        return self.x0[k], self.u0[k]
+
     def __call__(self, t: float, x) -> np.ndarray:
         x = np.asarray(x, dtype=float)
         if t <= self.t_end:
@@ -132,6 +137,36 @@ def tracking_for(params: AcrobotParams, plan, dt: float) -> Tracking:
         k0=np.array([r.k0.value(t).ravel() for t in times]),
         K_lqr=tracker.balance.K, x_up=upright_state(params),
         limits=np.asarray(params.effort_limits))
+
+
+def solve_remaining(params: AcrobotParams, x: np.ndarray, remaining: float, knots: int,
+                    guess_x: np.ndarray, guess_u: np.ndarray, *, max_iterations: int,
+                    check: bool = True):
+    """The swing-up from ``x`` to the upright in ``remaining`` s on ``knots`` uniform knots by
+    SNOPT, warm-started from ``guess_x``, ``guess_u`` at those knots (the first state replaced
+    by ``x``). Returns (the solver's outcome, the knots (t, x, u) or None if it failed, their
+    worst segment error on ``params``' dynamics (None unchecked or failed), the seconds from
+    the solve's start to the end of its check)."""
+    from .accuracy import knot_integration_errors
+    from .solvers import solve_program
+    from .swingup import SwingUpProblem
+    from .transcription import HermiteSimpson, hermite_trajectories
+
+    program = HermiteSimpson(SwingUpProblem(params, knots=knots, duration=remaining), knots)
+    program.start.evaluator().set_bounds(x, x)  # from where it is now
+    ts = np.linspace(0.0, remaining, knots)
+    guess_x = np.array(guess_x, dtype=float)
+    guess_x[0] = x
+    program.set_initial_trajectory(*hermite_trajectories(params, ts, guess_x, guess_u))
+    begin = time.perf_counter()
+    out = solve_program(program.prog, "snopt", max_iterations=max_iterations, tolerance=1e-6,
+                        warm_start=True)
+    samples, worst = None, None
+    if out.success:
+        samples = program.samples(out.result)
+        if check:
+            worst = float(np.max(knot_integration_errors(params, *samples)))
+    return out, samples, worst, time.perf_counter() - begin
 
 
 @dataclass
@@ -175,42 +210,28 @@ class Replanning:
                 "solves_failed": self.solve_failures, "solves_rejected": self.solve_rejections}
 
     def _replan(self, t: float, x: np.ndarray) -> None:
-        from .accuracy import knot_integration_errors
-        from .solvers import solve_program
-        from .swingup import SwingUpProblem, default_knots
-        from .transcription import HermiteSimpson, hermite_trajectories
+        from .swingup import default_knots
 
         remaining = max(self.tracking.t_end - t, self.horizon_floor)
         knots = self.knots or default_knots(self.params, remaining)
-        problem = SwingUpProblem(self.params, knots=knots, duration=remaining)
-        program = HermiteSimpson(problem, knots)
-        program.start.evaluator().set_bounds(x, x)  # from where it is now
         ts = np.linspace(0.0, remaining, knots)
         if self._plan is None:  # the original plan's remainder as the first guess
-            k = np.clip(np.round((t + ts) / self.tracking.dt).astype(int), 0,
-                        len(self.tracking.x0) - 1)
-            guess = (ts, self.tracking.x0[k], self.tracking.u0[k])
+            guess = self.tracking.reference(t + ts)
         else:
             t0, xs, us = self._plan
             times = np.clip(t + ts, t0[0], t0[-1])
-            guess = (ts, np.array([np.interp(times, t0, xs[:, i]) for i in range(xs.shape[1])]).T,
+            guess = (np.array([np.interp(times, t0, xs[:, i]) for i in range(xs.shape[1])]).T,
                      np.array([np.interp(times, t0, us[:, i]) for i in range(us.shape[1])]).T)
-        guess[1][0] = x
-        program.set_initial_trajectory(*hermite_trajectories(self.params, *guess))
-        begin = time.perf_counter()
-        out = solve_program(program.prog, "snopt", max_iterations=50, tolerance=1e-6,
-                            warm_start=True)
-        accurate = False
-        if out.success:
-            tk, xk, uk = program.samples(out.result)
-            accurate = self.accept is None or bool(
-                np.max(knot_integration_errors(self.params, tk, xk, uk)) <= self.accept)
-        self.solve_times.append(time.perf_counter() - begin)  # the check is part of it
+        out, samples, worst, seconds = solve_remaining(
+            self.params, x, remaining, knots, *guess, max_iterations=50,
+            check=self.accept is not None)
+        self.solve_times.append(seconds)  # the check is part of it
         if not out.success:
             self.solve_failures += 1
-        elif not accurate:
+        elif worst is not None and not worst <= self.accept:  # NaN too
             self.solve_rejections += 1
         else:
+            tk, xk, uk = samples
             self._plan = (t + tk, xk, uk)
 
     def __call__(self, t: float, x) -> np.ndarray:
@@ -365,35 +386,24 @@ class Adaptive:
     def _replan(self, params: AcrobotParams, t: float, x: np.ndarray) -> Tracking | None:
         from types import SimpleNamespace
 
-        from .accuracy import knot_integration_errors
-        from .solvers import solve_program
-        from .swingup import SwingUpProblem, default_knots
-        from .transcription import HermiteSimpson, hermite_trajectories
+        from .swingup import default_knots
+        from .transcription import hermite_trajectories
 
-        tr = self.tracking
-        remaining = max(tr.t_end - t, 0.3)
+        remaining = max(self.tracking.t_end - t, 0.3)
         knots = self.density * (default_knots(params, remaining) - 1) + 1
-        program = HermiteSimpson(SwingUpProblem(params, knots=knots, duration=remaining), knots)
-        program.start.evaluator().set_bounds(x, x)
-        ts = np.linspace(0.0, remaining, knots)
-        k = np.clip(np.round((t + ts) / tr.dt).astype(int), 0, len(tr.x0) - 1)
-        guess_x = tr.x0[k].copy()
-        guess_x[0] = x
-        program.set_initial_trajectory(*hermite_trajectories(params, ts, guess_x, tr.u0[k]))
-        out = solve_program(program.prog, "snopt", max_iterations=500, tolerance=1e-6,
-                            warm_start=True)
+        guess = self.tracking.reference(t + np.linspace(0.0, remaining, knots))
+        out, samples, worst, _ = solve_remaining(params, x, remaining, knots, *guess,
+                                                 max_iterations=500)
         if not out.success:
             self.record["why"] = f"re-plan failed: {out.status}"
             return None
-        tk, xk, uk = program.samples(out.result)
-        worst = float(np.max(knot_integration_errors(params, tk, xk, uk)))
         self.record["replan_worst_segment"] = worst
-        if worst > self.accept:
+        if not worst <= self.accept:
             self.record["why"] = "re-plan misses the identified dynamics"
             return None
-        x_traj, u_traj = hermite_trajectories(params, tk, xk, uk)
+        x_traj, u_traj = hermite_trajectories(params, *samples)
         return tracking_for(params, SimpleNamespace(x_trajectory=x_traj, u_trajectory=u_traj),
-                            tr.dt)
+                            self.tracking.dt)
 
     def __call__(self, t: float, x) -> np.ndarray:
         x = np.asarray(x, dtype=float)
@@ -439,14 +449,11 @@ class AdaptiveEnergy:
     def _predict(self, x: np.ndarray) -> np.ndarray:
         """``x``, measured ``_lag`` steps late, carried to now through the identified chain
         under the torques sent since (RK4 at the control step)."""
-        h, B = self.dt, actuation_matrix(self.params)
+        from .robustness import rk4_step
+
+        B = actuation_matrix(self.params)
         for u in self._sent[-self._lag:]:
-            tau = B @ u
-            k1 = self._f(x, tau)
-            k2 = self._f(x + h / 2 * k1, tau)
-            k3 = self._f(x + h / 2 * k2, tau)
-            k4 = self._f(x + h * k3, tau)
-            x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+            x = rk4_step(self._f, x, B @ u, self.dt)
         return x
 
     def solve_record(self) -> dict:
@@ -565,4 +572,4 @@ def make_controller(name: str, params: AcrobotParams, *, dt: float, plan=None,
 
 __all__ = ["CONTROLLERS", "PLANNED", "Adaptive", "AdaptiveEnergy", "EnergyShaping", "Replanning",
            "Tracking", "check_controller", "energy_shaping_for", "identify", "make_controller",
-           "tracking_for"]
+           "solve_remaining", "tracking_for"]

@@ -383,11 +383,7 @@ def run_case(params: AcrobotParams, controller, case: Case, protocol: Protocol =
         if sense.perturbation is not None:
             tau = tau + sense.perturbation[k]
         peak = max(peak, float(np.max(np.abs(u))) if len(u) else 0.0)
-        k1 = f(x, tau)
-        k2 = f(x + dt / 2 * k1, tau)
-        k3 = f(x + dt / 2 * k2, tau)
-        k4 = f(x + dt * k3, tau)
-        x = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        x = rk4_step(f, x, tau, dt)
         history.append(x.copy())
         if not np.all(np.isfinite(x)) or np.max(np.abs(x[n:])) > 1e4:
             break  # diverged: a failure, whatever comes after
@@ -404,6 +400,17 @@ def run_case(params: AcrobotParams, controller, case: Case, protocol: Protocol =
     if trace:
         out.update(x=np.array(history), measured=np.array(seen), applied=np.array(applied))
     return out
+
+
+def rk4_step(f: Callable[[np.ndarray, np.ndarray], np.ndarray], x: np.ndarray,
+             tau: np.ndarray, dt: float) -> np.ndarray:
+    """One classical Runge-Kutta step of ``xdot = f(x, tau)``, tau held (the protocol's
+    integrator)."""
+    k1 = f(x, tau)
+    k2 = f(x + dt / 2 * k1, tau)
+    k3 = f(x + dt / 2 * k2, tau)
+    k4 = f(x + dt * k3, tau)
+    return x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
 
 
 def case_task(params: AcrobotParams, controller, protocol: Protocol, case: Case) -> dict:
