@@ -12,7 +12,7 @@ from drake_acrobot.chains import dfki_acrobot
 from drake_acrobot.dynamics import ChainDynamics, chain_terms
 from drake_acrobot.errors import ProblemError
 from drake_acrobot.identification import base_parameters, fit, realize, regressor
-from drake_acrobot.robustness import TruePlant
+from drake_acrobot.robustness import TruePlant, rk4_step
 from drake_acrobot.verify import random_params
 
 
@@ -53,12 +53,7 @@ def simulate(plant: TruePlant, seconds: float = 0.6, dt: float = 0.002):
     for k in range(round(seconds / dt)):
         t = k * dt
         u = 3.0 * np.sin(2 * np.pi * (1.0 + 2.0 * t) * t)
-        tau = np.array([0.0, u])
-        k1 = f(x, tau)
-        k2 = f(x + dt / 2 * k1, tau)
-        k3 = f(x + dt / 2 * k2, tau)
-        k4 = f(x + dt * k3, tau)
-        x = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        x = rk4_step(f, x, np.array([0.0, u]), dt)
         qs.append(x[:2].copy())
         us.append([u])
     return np.array(qs), np.array(us)
@@ -192,7 +187,8 @@ def test_the_adaptive_energy_controller_carries_a_late_state_to_now():
     law._sent = [np.array([u]) for u in (3.0, -1.0, 2.0, 0.5, 6.0, -6.0)]
     x0 = np.array([0.3, -0.2, 1.0, 2.0])
     x, h = x0.copy(), 0.002
-    for u in (2.0, 0.5, 6.0, -6.0):  # the last 4 sent, oldest first
+    for u in (2.0, 0.5, 6.0, -6.0):  # the last 4 sent, oldest first (RK4 written out: an
+        # independent reference for the prediction, which calls rk4_step)
         tau = np.array([0.0, u])
         k1 = f(x, tau)
         k2 = f(x + h / 2 * k1, tau)
