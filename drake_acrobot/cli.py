@@ -279,7 +279,8 @@ def cmd_swingup(args) -> int:
     problem = problem_from_args(args, params)
     solver = resolve_solver(args.solver)
     base = QUICK if args.quick else Strategy()
-    strategy = replace(base, mesh_tolerance=args.mesh_tolerance, workers=args.workers)
+    strategy = replace(base, mesh_tolerance=args.mesh_tolerance, workers=args.workers,
+                       hops=args.hops)
     extra_time, upright_tolerance = _tracking_options(args)
     folder = OutputFolder(args.out, force=args.force)
     progress(f"planning the {params.n_links}-link swing-up: {problem.knots} knots, "
@@ -427,6 +428,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quick", action="store_true",
                    help="fewer starts and no local search: a good plan sooner, not the best "
                         "one (2-link default: about 2.7 s instead of 6 s)")
+    p.add_argument("--hops", type=int, default=0,
+                   help="a deeper search: after local search, shake the cheapest optimum "
+                        "this many times and re-solve, following any cheaper landing "
+                        "(basin hopping; 3 links: about 2 s per hop on 2 cores; default 0)")
     p.add_argument("--no-animation", action="store_true",
                    help="skip animation.gif/.mp4 and meshcat.html")
     p.add_argument("--track", action="store_true",

@@ -77,7 +77,8 @@ class Final:
 class Start:
     """An initial guess (rad, rad/s against s): the straight line from hanging to upright
     (``index`` 0) or its smooth perturbation number ``index``, plus ``winding`` extra
-    revolutions of the first elbow out and back (``2 pi winding sin(pi t/T)``), over
+    revolutions of joint ``joint`` (0-based; 1: the first elbow) out and back
+    (``2 pi winding sin(pi t/T)``), over
     ``duration`` s (None: the problem's nominal duration); ``retry``: one of the retry round
     (a longer seed budget); ``free``: its path leaves a fixed duration free at first
     (``Strategy.duration_continuation``)."""
@@ -87,10 +88,12 @@ class Start:
     duration: float | None = None
     retry: bool = False
     free: bool = False
+    joint: int = 1
 
     @property
     def label(self) -> str:
-        turns = "" if not self.winding else f", elbow {self.winding:+d} turn"
+        where = "elbow" if self.joint == 1 else f"joint {self.joint + 1}"
+        turns = "" if not self.winding else f", {where} {self.winding:+d} turn"
         span = "" if self.duration is None else f", {self.duration:.3g} s"
         free = ", free T" if self.free else ""
         return f"start {self.index + 1}{turns}{span}{free}{' (retry)' if self.retry else ''}"
@@ -116,6 +119,33 @@ class Warp:
         T = t[-1]
         s, w = t / T, self.waves * math.pi
         return T * (s + self.amount * np.sin(w * s) / w), 1 + self.amount * np.cos(w * s)
+
+
+@dataclass(frozen=True)
+class Hop:
+    """A restart from an optimum's knots, shaken (basin hopping): every angle plus
+    ``sum_k a_k sin(k pi t/T)``, k = 1..3, ``a ~ N(0, sigma^2)`` rad drawn from the strategy's
+    seed and ``index`` (the speeds get the time derivative), so that the re-solve may fall
+    into a neighbouring basin; the ends stay put."""
+
+    origin: str
+    index: int
+    sigma: float
+
+    @property
+    def label(self) -> str:
+        return f"{self.origin} hop {self.index}"
+
+    def apply(self, t: np.ndarray, x: np.ndarray, n: int, seed: int) -> np.ndarray:
+        """The states ``x`` (K, 2n) at the knot times ``t``, shaken."""
+        a = np.random.default_rng((seed, self.index)).normal(0.0, self.sigma, (3, n))
+        T = t[-1]
+        s = t / T
+        out = np.array(x, dtype=float)
+        for k, weights in enumerate(a, start=1):
+            out[:, :n] += np.outer(np.sin(k * math.pi * s), weights)
+            out[:, n:] += np.outer(k * math.pi / T * np.cos(k * math.pi * s), weights)
+        return out
 
 
 @dataclass(frozen=True)

@@ -16,7 +16,10 @@ strategy, every step of it data (:mod:`drake_acrobot.stages`):
 2. *local search*: the cheapest distinct optima are retimed (:class:`Warp`: the same swings,
    earlier or later) and re-solved on the problem's grid, for a few rounds while that finds
    cheaper ones: optima of this problem differ largely in the timing of the same motion, and
-   a retimed optimum often falls into a cheaper basin that no start reaches.
+   a retimed optimum often falls into a cheaper basin that no start reaches. Optionally
+   (``Strategy.hops``, off by default) basin hopping follows: the cheapest optimum is shaken
+   (:class:`Hop`) and re-solved, a batch at a time, and whenever a hop lands cheaper it
+   becomes the one shaken (and is retimed once).
 3. *polish*: the cheapest few optima have their knots moved until each segment obeys the
    dynamics (:class:`Mesh`), which also makes their costs comparable (a uniform grid
    under-resolves the fast elbow flips and so under-reports some optima's cost); the cheapest
@@ -48,7 +51,7 @@ from .accuracy import equidistribute, knot_integration_errors, objective
 from .errors import ProblemError
 from .params import DEFAULT_MESH_TOLERANCE
 from .solvers import solve_program
-from .stages import Final, Mesh, Refine, Seed, StageReport, Start, Warp
+from .stages import Final, Hop, Mesh, Refine, Seed, StageReport, Start, Warp
 from .transcription import HermiteSimpson, hermite_trajectories
 
 __all__ = ["DEFAULT_STRATEGY", "PLAIN", "Strategy", "equidistribute", "knot_schedule",
@@ -71,6 +74,9 @@ more than the limit ran into any cap, 0.5 s each at 100)."""
 LOCAL_GAIN = 0.01
 """Local search goes on to another round only if the last one made the cheapest optimum this
 much cheaper (relative)."""
+HOP_GAIN = 1e-3
+"""A hop counts as landing cheaper if it makes the cheapest optimum this much cheaper
+(relative)."""
 SAME_OPTIMUM = 1e-6
 """Relative cost difference below which two paths count as one optimum."""
 
@@ -85,10 +91,15 @@ class Strategy:
 
     Attributes:
         seed_knots: the coarse grid of every start's :class:`Seed`.
-        seed_starts: starts in the first round; start ``j`` perturbs the straight line by
-            perturbation ``j`` (0: none) and turns the elbow ``windings[j % len(windings)]``
-            revolutions out and back.
+        seed_starts: starts in the first round, and with more than two links
+            ``elbow_windings`` starts more (:meth:`starts_for`); start ``j`` perturbs the
+            straight line by perturbation ``j`` (0: none) and turns the first elbow
+            ``windings[j % len(windings)]`` revolutions out and back.
         windings: see ``seed_starts``.
+        elbow_windings: with more than two links, every further elbow gets one start per
+            entry (revolutions out and back), with and without the duration continuation
+            (measured, 3 links, 4 s: every cheapest optimum found turns the last elbow; the
+            first elbow's windings alone ended at 104.1).
         seed: random seed of the perturbations.
         seed_max_iterations: IPOPT's cap per seed; None: :meth:`seed_iterations_for`.
         seed_tolerance: constraint tolerance of the seeds.
@@ -106,6 +117,12 @@ class Strategy:
             retiming the ``local_optima`` cheapest optima not retimed yet by every ``warps``
             entry (amount, waves); a round that finds nothing ``LOCAL_GAIN`` cheaper ends it
             (0: no local search).
+        hops, hop_sigmas, hop_batch: basin hopping after local search: up to ``hops`` shakes
+            (:class:`Hop`) of the cheapest optimum, ``hop_batch`` at a time (run side by
+            side), hop ``i`` of amplitude ``hop_sigmas[(i // hop_batch) % len(hop_sigmas)]``
+            rad; 0: none (the default: measured, 3 links, from an optimum of 104: 80 hops
+            took 135-173 s and ended at 54.0, 68.6 and 68.9; from one of 56.4, 36 hops found
+            nothing cheaper; docs/benchmarks.md).
         continuation: the effort limits' scales the path goes through (None: no limit): the
             grids are solved at the first, then the problem's grid at each of the rest; the
             last is 1.0, the chain's own limits.
@@ -133,6 +150,7 @@ class Strategy:
     seed_knots: int = 11
     seed_starts: int = 10
     windings: tuple[int, ...] = (0, 1)
+    elbow_windings: tuple[int, ...] = (1, -1)
     seed: int = 0
     seed_max_iterations: int | None = None
     seed_tolerance: float = 1e-6
@@ -147,6 +165,9 @@ class Strategy:
     local_rounds: int = 2
     local_optima: int = 2
     warps: tuple[tuple[float, int], ...] = DEFAULT_WARPS
+    hops: int = 0
+    hop_sigmas: tuple[float, ...] = (0.3, 0.6)
+    hop_batch: int = 2
     mesh_tolerance: float | None = DEFAULT_MESH_TOLERANCE
     mesh_rounds: int = 8
     rank_mesh_rounds: int = 2
@@ -157,7 +178,7 @@ class Strategy:
     quadratic_cost: bool = True
 
     def __post_init__(self) -> None:
-        counts = {"seed_knots": 3, "seed_starts": 1, "refine_max_iterations": 1,
+        counts = {"seed_knots": 3, "seed_starts": 1, "refine_max_iterations": 1, "hop_batch": 1,
                   "max_iterations": 1, "mesh_rounds": 1, "rank_mesh_rounds": 1,
                   "rank_candidates": 1, "polish_candidates": 1}
         for name, least in counts.items():
@@ -165,7 +186,7 @@ class Strategy:
             if isinstance(value, bool) or not isinstance(value, int) or value < least:
                 raise ProblemError(f"Strategy.{name} must be an integer >= {least}, "
                                    f"got {value!r}")
-        for name in ("retry_starts", "local_rounds", "local_optima"):
+        for name in ("retry_starts", "local_rounds", "local_optima", "hops"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 0:
                 raise ProblemError(f"Strategy.{name} must be an integer >= 0, got {value!r}")
@@ -174,6 +195,11 @@ class Strategy:
                 and math.isfinite(self.mesh_tolerance) and self.mesh_tolerance > 0):
             raise ProblemError(f"Strategy.mesh_tolerance must be None or finite and > 0, "
                                f"got {self.mesh_tolerance!r}")
+        if not self.hop_sigmas or not all(
+                isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+                and v > 0 for v in self.hop_sigmas):
+            raise ProblemError(f"Strategy.hop_sigmas must be finite amplitudes > 0 (rad), "
+                               f"got {self.hop_sigmas!r}")
         if self.refiner is not None and self.refiner not in REFINERS:
             raise ProblemError(f"Strategy.refiner must be None or one of {', '.join(REFINERS)}, "
                                f"got {self.refiner!r}")
@@ -182,8 +208,11 @@ class Strategy:
                                          or not 1 <= self.workers <= MAX_WORKERS):
             raise ProblemError(f"Strategy.workers must be None or an integer from 1 to "
                                f"{MAX_WORKERS}, got {self.workers!r}")
-        if not self.windings or not all(isinstance(w, int) for w in self.windings):
-            raise ProblemError(f"Strategy.windings must be integers, got {self.windings!r}")
+        for name in ("windings", "elbow_windings"):
+            value = getattr(self, name)
+            if not all(isinstance(w, int) and not isinstance(w, bool) for w in value) or (
+                    name == "windings" and not value):
+                raise ProblemError(f"Strategy.{name} must be integers, got {value!r}")
         if not self.continuation or self.continuation[-1] != 1.0 or not all(
                 c is None or (isinstance(c, int | float) and c >= 1) for c in self.continuation):
             raise ProblemError("Strategy.continuation must be effort scales (None: unlimited, "
@@ -193,6 +222,12 @@ class Strategy:
             raise ProblemError("Strategy.path must be a Seed followed by Refine and Mesh stages")
 
     # ------------------------------------------------------------------ rules
+    def starts_for(self, problem) -> int:
+        """The first round's starts: ``seed_starts``, plus two per ``elbow_windings`` entry
+        for every elbow beyond the first (:meth:`starts`)."""
+        further = max(0, problem.params.n_links - 2)
+        return self.seed_starts + 2 * len(self.elbow_windings) * further
+
     def seed_iterations_for(self, problem) -> int:
         """IPOPT's cap per seed of ``problem`` (see docs/benchmarks.md for the measurements):
         150 for 2 links, 200 for more."""
@@ -252,19 +287,32 @@ class Strategy:
                                                          self.tolerance),)
 
     def starts(self, problem, first: int, count: int) -> list[Start]:
-        """Starts ``first .. first + count - 1``; for a free duration their durations spread
-        over its interval (the longest first: minimum effort usually wants it)."""
+        """Starts ``first .. first + count - 1``: ``seed_starts`` winding the first elbow,
+        then, with more links, each further elbow's ``elbow_windings`` starts (fixed, then
+        with the duration continuation), then the first elbow's again (the retry round).
+        Every other pair of the first elbow's starts has the duration continuation; for a
+        free duration, durations spread over its interval instead (the longest first:
+        minimum effort usually wants it)."""
         out = []
+        further_elbows = range(self.seed_starts, self.starts_for(problem))
+        per_elbow = 2 * len(self.elbow_windings)
         for j in range(first, first + count):
+            if j in further_elbows:
+                k = j - self.seed_starts
+                joint, rest = 2 + k // per_elbow, k % per_elbow
+                winding = self.elbow_windings[rest % len(self.elbow_windings)]
+                pair = rest // len(self.elbow_windings)
+            else:
+                joint, winding = 1, self.windings[j % len(self.windings)]
+                pair = (j // len(self.windings)) % 2
             duration, free = None, False
-            pair = (j // len(self.windings)) % 2
             if problem.duration is None:
                 spread = (problem.max_duration, 0.5 * (problem.min_duration
                                                        + problem.max_duration))
                 duration = spread[pair]
             else:
                 free = self.duration_continuation is not None and pair == 1
-            out.append(Start(j, self.windings[j % len(self.windings)], duration, free=free))
+            out.append(Start(j, winding, duration, free=free, joint=joint))
         return out
 
     def describe(self, problem) -> str:
@@ -272,11 +320,13 @@ class Strategy:
         def names(stages):
             return " -> ".join(_stage_name(s) for s in stages) or "nothing"
 
-        return (f"{self.seed_starts} starts x [{names(self.search_path(problem))}]; the "
+        return (f"{self.starts_for(problem)} starts x [{names(self.search_path(problem))}]; the "
                 f"promising (up to {self.rank_candidates}, within {RANK_RATIO:g} x the "
                 f"cheapest) x [{names(self.rank_path())}]; local search {self.local_rounds} "
                 f"round(s) x {self.local_optima} optima x {len(self.warps)} retimings x "
-                f"[{names(self.local_path(problem))}], ranked alike; the cheapest -> "
+                f"[{names(self.local_path(problem))}], ranked alike; "
+                f"{f'{self.hops} hops from the cheapest, ranked alike; ' if self.hops else ''}"
+                f"the cheapest -> "
                 f"[{names(self.polish_path())}]")
 
     def local_path(self, problem) -> tuple:
@@ -325,7 +375,8 @@ def initial_guess(problem, start: Start, knots: int, seed: int = 0) -> Piecewise
     The straight line from hanging to upright; for ``start.index`` j > 0, plus
     ``sum_k a_jik sin(k pi s)``, k = 1..3, s = t/T, on each angle (weights ``a ~ N(0, 1)``,
     drawn in start order from ``seed``, so start j's guess never depends on how many starts
-    run); plus ``2 pi winding sin(pi s)`` on the first elbow. Speeds are the time derivative.
+    run); plus ``2 pi winding sin(pi s)`` on joint ``start.joint``. Speeds are the time
+    derivative.
     """
     n = problem.params.n_links
     T = start.duration or problem.nominal_duration
@@ -340,8 +391,8 @@ def initial_guess(problem, start: Start, knots: int, seed: int = 0) -> Piecewise
             q += np.outer(a, np.sin(k * np.pi * s))
             qd += np.outer(a, k * np.pi / T * np.cos(k * np.pi * s))
     if start.winding and n > 1:
-        q[1] += 2 * np.pi * start.winding * np.sin(np.pi * s)
-        qd[1] += 2 * np.pi * start.winding * np.pi / T * np.cos(np.pi * s)
+        q[start.joint] += 2 * np.pi * start.winding * np.sin(np.pi * s)
+        qd[start.joint] += 2 * np.pi * start.winding * np.pi / T * np.cos(np.pi * s)
     qdd = np.gradient(qd, t, axis=1)
     return PiecewisePolynomial.CubicHermite(t, np.vstack([q, qd]), np.vstack([qd, qdd]))
 
@@ -349,6 +400,12 @@ def initial_guess(problem, start: Start, knots: int, seed: int = 0) -> Piecewise
 def seed_guesses(problem, knots: int, starts: int, seed: int = 0) -> list[PiecewisePolynomial]:
     """The guesses of starts ``0 .. starts - 1`` without elbow turns (the straight line first)."""
     return [initial_guess(problem, Start(j), knots, seed) for j in range(starts)]
+
+
+def hopped_guess(params, samples, hop: Hop, seed: int):
+    """``samples`` (t, x, u) shaken by ``hop``: (x trajectory, u trajectory) on their knots."""
+    t, x, u = samples
+    return hermite_trajectories(params, t, hop.apply(t, x, params.n_links, seed), u)
 
 
 def warped_guess(params, samples, warp: Warp):
@@ -369,7 +426,8 @@ def run_path(problem, begin, stages: Sequence, strategy: Strategy, refiner: str,
     """Run ``stages`` in order, each from the knots the one before ended on, and stop at the
     first that fails. ``begin`` is a :class:`Start` (for a :class:`Seed`), or a
     ``(samples, Warp or None, label)`` triple to go on from (``label``: whose knots they
-    are). Returns every solver call's report; the knots are the last one's ``samples``. A pure
+    are; a :class:`Hop` in place of the Warp shakes them instead). Returns every solver
+    call's report; the knots are the last one's ``samples``. A pure
     function of its arguments, so that any executor may run it."""
     reports: list[StageReport] = []
     if isinstance(begin, Start):
@@ -442,7 +500,9 @@ def _refine(problem, samples, warp, stage: Refine, strategy: Strategy, refiner, 
     problem = with_free_duration(with_effort_scale(problem, stage.effort_scale),
                                  stage.free_duration)
     knots = stage.knots or problem.knots
-    if warp is not None:
+    if isinstance(warp, Hop):
+        guess = hopped_guess(problem.params, samples, warp, strategy.seed)
+    elif warp is not None:
         guess = warped_guess(problem.params, samples, warp)
     else:
         guess = hermite_trajectories(problem.params, *samples)
@@ -703,7 +763,7 @@ def search(problem, strategy: Strategy, refiner: str, pool: Executor,
             ranked.extend(promising)
         return complete
 
-    starts = strategy.starts(problem, 0, strategy.seed_starts)
+    starts = strategy.starts(problem, 0, strategy.starts_for(problem))
     complete = run([(problem, s, strategy.search_path(problem, s), strategy, refiner, None)
                     for s in starts], [s.label for s in starts])
     if not complete and strategy.retry_starts > 0:
@@ -711,7 +771,8 @@ def search(problem, strategy: Strategy, refiner: str, pool: Executor,
             RETRY_SEED_FACTOR * strategy.seed_iterations_for(problem)))
         capped = [s for s in starts if _seed_capped(reports, s.label)]
         more = [replace(s, retry=True) for s in
-                capped + retry.starts(problem, strategy.seed_starts, strategy.retry_starts)]
+                capped + retry.starts(problem, strategy.starts_for(problem),
+                                      strategy.retry_starts)]
         if say is not None:
             say(f"no start reached {problem.knots} knots; trying {len(more)} more starts "
                 f"({len(capped)} again) with seeds capped at "
@@ -720,6 +781,14 @@ def search(problem, strategy: Strategy, refiner: str, pool: Executor,
             [s.label for s in more])
     retimed: set[str] = set()
     local = strategy.local_path(problem)
+
+    def retime(origins) -> None:
+        retimed.update(c.label for c in origins)
+        warps = [(c, Warp(c.label, amount, waves)) for c in origins
+                 for amount, waves in strategy.warps]
+        run([(problem, (c.uniform_samples, w, None), local, strategy, refiner, None)
+             for c, w in warps], [w.label for _, w in warps])
+
     for round_ in range(strategy.local_rounds):
         if not ranked:
             break
@@ -728,16 +797,25 @@ def search(problem, strategy: Strategy, refiner: str, pool: Executor,
         origins = origins[: strategy.local_optima]
         if not origins:
             break
-        retimed |= {c.label for c in origins}
-        warps = [(c, Warp(c.label, amount, waves)) for c in origins
-                 for amount, waves in strategy.warps]
         if say is not None:
-            say(f"local search, round {round_ + 1}: {len(warps)} retimings of "
-                f"{', '.join(f'{c.label} ({c.cost:.4g})' for c in origins)}")
-        run([(problem, (c.uniform_samples, w, None), local, strategy, refiner, None)
-             for c, w in warps], [w.label for _, w in warps])
+            say(f"local search, round {round_ + 1}: {len(origins) * len(strategy.warps)} "
+                f"retimings of {', '.join(f'{c.label} ({c.cost:.4g})' for c in origins)}")
+        retime(origins)
         if distinct(ranked)[0].cost >= best_before * (1 - LOCAL_GAIN):
             break  # nothing much cheaper: the search has settled
+    for first in range(0, strategy.hops if ranked else 0, strategy.hop_batch):
+        base = distinct(ranked)[0]
+        batch = [Hop(base.label, i, strategy.hop_sigmas[(i // strategy.hop_batch)
+                                                        % len(strategy.hop_sigmas)])
+                 for i in range(first, min(first + strategy.hop_batch, strategy.hops))]
+        if say is not None:
+            say(f"basin hopping: hops {first + 1}-{first + len(batch)} of {strategy.hops} "
+                f"from {base.label} ({base.cost:.4g})")
+        run([(problem, (base.uniform_samples, h, None), local, strategy, refiner, None)
+             for h in batch], [h.label for h in batch])
+        best = distinct(ranked)[0]
+        if best.cost < base.cost * (1 - HOP_GAIN) and strategy.warps:
+            retime([best])  # a new basin: its retimings, once
     return SearchResult(tuple(reports), tuple(ranked))
 
 

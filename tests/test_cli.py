@@ -157,6 +157,7 @@ def test_swingup_failure_writes_only_the_result(capsys, tmp_path):
         (["--mesh-tolerance", "0"], "mesh_tolerance must be None or finite and > 0"),
         (["--mesh-tolerance", "tight"], "--mesh-tolerance must be a number or 'none'"),
         (["--workers", "0"], "workers must be None or an integer from 1 to 64"),
+        (["--hops", "-1"], "hops must be an integer >= 0"),
     ],
 )
 def test_swingup_bad_arguments_fail_before_solving(capsys, tmp_path, argv, words):

@@ -6,13 +6,14 @@ from __future__ import annotations
 import multiprocessing
 import threading
 from concurrent.futures import ThreadPoolExecutor
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
 import drake_acrobot.strategy as strategy_module
 from drake_acrobot import ProblemError, default_params
-from drake_acrobot.stages import Final, Mesh, Refine, Seed, StageReport, Start, Warp
+from drake_acrobot.stages import Final, Hop, Mesh, Refine, Seed, StageReport, Start, Warp
 from drake_acrobot.strategy import (
     QUICK,
     RANK_RATIO,
@@ -256,6 +257,10 @@ def test_quick_is_a_smaller_strategy():
     (dict(mesh_rounds=0), "mesh_rounds"), (dict(retry_starts=-1), "retry_starts"),
     (dict(refiner="cplex"), "refiner"), (dict(continuation=(None, 2.0)), "ending with 1.0"),
     (dict(continuation=(0.5, 1.0)), "continuation"), (dict(windings=()), "windings"),
+    (dict(windings=(0, True)), "windings"), (dict(seed_starts=2.0), "seed_starts"),
+    (dict(elbow_windings=(1.5,)), "elbow_windings"),
+    (dict(hops=-1), "hops"), (dict(hop_batch=0), "hop_batch"), (dict(hop_sigmas=()), "hop_sigmas"),
+    (dict(hop_sigmas=(0.3, -1.0)), "hop_sigmas"),
     (dict(path=(Refine(21),)), "a Seed followed by"), (dict(local_rounds=-1), "local_rounds"),
 ])
 def test_bad_strategies(kwargs, words):
@@ -309,3 +314,63 @@ def test_a_free_duration_spreads_the_starts_over_its_interval():
     starts = Strategy().starts(free, 0, 8)
     assert {s.duration for s in starts} == {6.0, 4.0} and starts[0].duration == 6.0
     assert {s.winding for s in starts} == {0, 1}
+
+
+def test_longer_chains_wind_every_further_elbow_both_ways():
+    three = SwingUpProblem(default_params(3), knots=41)
+    strategy = Strategy()
+    assert strategy.starts_for(PROBLEM) == 10 and strategy.starts_for(three) == 14
+    assert strategy.starts_for(SwingUpProblem(default_params(4), knots=41)) == 18
+    starts = strategy.starts(three, 0, 14)
+    # the first ten are a 2-link chain's: the first elbow, windings (0, 1)
+    assert [(s.joint, s.winding, s.free) for s in starts[:10]] == [
+        (1, w, f) for (w, f) in [(0, False), (1, False), (0, True), (1, True)] * 2
+        + [(0, False), (1, False)]]
+    assert [(s.joint, s.winding, s.free) for s in starts[10:]] == [
+        (2, 1, False), (2, -1, False), (2, 1, True), (2, -1, True)]
+    assert "joint 3 -1 turn" in starts[11].label
+    guess = initial_guess(three, starts[11], 11)
+    line = initial_guess(three, replace(starts[11], winding=0), 11)  # the same perturbation
+    assert np.isclose(guess.value(2.0).ravel()[2] - line.value(2.0).ravel()[2], -2 * np.pi)
+    assert np.allclose(guess.value(2.0).ravel()[:2], line.value(2.0).ravel()[:2])
+    # the retry round goes on with the first elbow's starts
+    assert [s.joint for s in strategy.starts(three, 14, 3)] == [1, 1, 1]
+    assert {(s.joint, s.winding) for s in strategy.starts(PROBLEM, 0, 10)} == {(1, 0), (1, 1)}
+
+
+def test_basin_hopping_shakes_the_cheapest_and_follows_a_cheaper_landing(monkeypatch):
+    table = {1: full_path(70.0), 2: full_path(80.0)}
+
+    def rule(label, stage, knots, limited):
+        if label == "start 1 hop 1":
+            return 60.0  # the second hop lands in a cheaper basin
+        if "hop" in label or "warped" in label:
+            return 90.0
+        return by_start(table)(label, stage, knots, limited)
+
+    script = Script(monkeypatch, rule)
+    plan = plan_swingup(PROBLEM, solver="snopt", strategy=Strategy(
+        seed_starts=2, local_rounds=0, hops=4, hop_batch=2, warps=((0.3, 1),), **SCRIPTED))
+    refined = [c[0] for c in script.calls if c[1] == "refine" and ("hop" in c[0]
+                                                                  or "warped" in c[0])]
+    assert refined == ["start 1 hop 0", "start 1 hop 1",  # from the cheapest start
+                       "start 1 hop 1 warped +0.3 x 1",  # the new basin, retimed once
+                       "start 1 hop 1 hop 2", "start 1 hop 1 hop 3"]  # then shaken itself
+    assert plan.cost == 60.0 and plan.optima[0]["found_by"] == "start 1 hop 1"
+    # no hops by default
+    script = Script(monkeypatch, rule)
+    plan_swingup(PROBLEM, solver="snopt", strategy=Strategy(seed_starts=2, local_rounds=0,
+                                                            **SCRIPTED))
+    assert not any("hop" in label for label in script.labels())
+
+
+def test_a_hop_shakes_the_angles_smoothly_and_keeps_the_ends():
+    t = np.linspace(0.0, 4.0, 41)
+    x = np.zeros((41, 4))
+    a = Hop("start 1", 3, 0.5).apply(t, x, 2, seed=0)
+    assert np.allclose(a, Hop("start 1", 3, 0.5).apply(t, x, 2, seed=0))  # deterministic
+    assert not np.allclose(a, Hop("start 1", 4, 0.5).apply(t, x, 2, seed=0))
+    assert np.allclose(Hop("start 1", 3, 1.0).apply(t, x, 2, seed=0), 2 * a)
+    assert np.allclose(a[[0, -1], :2], 0.0) and np.ptp(a[:, :2]) > 0.1
+    assert np.allclose(np.gradient(a[:, :2], t, axis=0)[1:-1], a[1:-1, 2:], atol=0.05)
+    assert np.allclose(x, 0.0)  # the knots given are left alone
