@@ -6,13 +6,17 @@ For each problem, in one run:
   integral of u^T u over its knots' first-order-hold input (what ``trajectory.csv`` gives),
   its worst segment error, and its wall time;
 * the deep reference: ``plan_swingup`` with ``DEEP`` (48 starts, every promising optimum
-  ranked, up to four rounds of local search from four optima, up to six polished);
+  ranked, up to four rounds of local search from four optima, 80 basin hops from the
+  cheapest, up to six polished);
 * both plans' *accurate* costs: each one re-solved on a fine uniform grid (8 times the
   segments, warm-started, IPOPT), whose every segment integrated on its own lands within
   1e-3 of the next knot (the column ``acc err``; an accurate optimum of the same basin).
 
-The reference cost is the cheaper accurate cost of the two (the best known); the ratio is
-the default plan's accurate cost over it, and "within" says whether it is within 1 %.
+The reference cost is the cheapest accurate cost of the two and, where
+``benchmarks/reference/<problem>.csv`` holds the knots of a cheaper optimum found once by a
+longer search (e.g. the 3-link's, by basin hopping), that one re-solved the same way (the
+column ``known``): the best known. The ratio is the default plan's accurate cost over it,
+and "within" says whether it is within 1 %.
 
 Problems: the note's 2-link acrobot at 4 s and 6 s and with a free duration of 2-6 s, the
 3-link at 4 s (``--links 3``), ``--random`` other 2-link acrobots (seeded masses 0.5-2 kg,
@@ -32,6 +36,7 @@ import argparse
 import statistics
 import time
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 
@@ -44,7 +49,7 @@ from drake_acrobot.swingup import SwingUpProblem, plan_swingup
 from drake_acrobot.transcription import HermiteSimpson, hermite_trajectories
 
 DEEP = Strategy(seed_starts=48, rank_candidates=12, local_rounds=4, local_optima=4,
-                polish_candidates=6)
+                hops=80, polish_candidates=6)
 FINE = 8  # the fine grid's segments per segment of the problem's
 ACCURATE = 1e-3  # rad, rad/s: a fine-grid plan whose every segment lands within this
 
@@ -52,11 +57,33 @@ ACCURATE = 1e-3  # rad, rad/s: a fine-grid plan whose every segment lands within
 def accurate_cost(problem, plan) -> tuple[float, float]:
     """(effort, worst segment error) of ``plan`` re-solved on the fine grid, its duration
     fixed at the plan's."""
-    fixed = replace(problem, duration=plan.duration_s, min_duration=None, max_duration=None,
+    return accurate(problem, plan.t, plan.x, plan.u)
+
+
+REFERENCE = Path(__file__).parent / "reference"
+
+
+def stored_cost(problem, name: str) -> float:
+    """The accurate cost of the stored best-known knots of ``name`` (nan if none are stored
+    or they do not re-solve accurately)."""
+    path = REFERENCE / f"{name.replace(' ', '_')}.csv"
+    if not path.exists():
+        return float("nan")
+    data = np.loadtxt(path, delimiter=",")
+    n = problem.params.n_links
+    t = data[:, 0] * (problem.duration / data[-1, 0])  # the problem's duration exactly
+    cost, worst = accurate(problem, t, data[:, 1:2 * n + 1], data[:, 2 * n + 1:])
+    return cost if worst <= ACCURATE else float("nan")
+
+
+def accurate(problem, t, x, u) -> tuple[float, float]:
+    """(effort, worst segment error) of the knots (t, x, u) re-solved on a fine grid of
+    ``FINE`` segments per segment, the duration fixed at ``t[-1]``."""
+    fixed = replace(problem, duration=float(t[-1]), min_duration=None, max_duration=None,
                     duration_weight=0.0)
-    knots = FINE * (plan.knots - 1) + 1
+    knots = FINE * (len(t) - 1) + 1
     program = HermiteSimpson(fixed, knots)
-    program.set_initial_trajectory(*hermite_trajectories(problem.params, plan.t, plan.x, plan.u))
+    program.set_initial_trajectory(*hermite_trajectories(problem.params, t, x, u))
     out = solve_program(program.prog, "ipopt", max_iterations=1000, tolerance=1e-9,
                         warm_start=True)
     t, x, u = program.samples(out.result)
@@ -115,7 +142,7 @@ def main(argv=None) -> int:
         rows = [r for r in rows if kinds[args.only](r[0])]
     print(f"{'problem':<44} {'knots':>5} | {'T s':>5} {'effort':>8} {'worst':>7} {'wall s':>6} | "
           f"{'acc':>8} {'acc err':>7} | {'ref':>8} {'ref T':>5} {'acc err':>7} {'wall s':>6} | "
-          f"{'ratio':>6} within")
+          f"{'known':>8} | {'ratio':>6} within")
     ratios = []
     for name, problem in rows:
         begin = time.perf_counter()
@@ -130,14 +157,15 @@ def main(argv=None) -> int:
             continue
         ours, ours_err = accurate_cost(problem, plan)
         ref, ref_err = accurate_cost(problem, deep)
-        best = min(ours, ref)
+        known = stored_cost(problem, name)
+        best = min((c for c in (ours, ref, known) if np.isfinite(c)), default=float("nan"))
         ratio = ours / best
         if np.isfinite(ratio):  # else neither plan re-solves accurately: no reference
             ratios.append(ratio)
         print(f"{name:<44} {problem.knots:>5} | {plan.duration_s:>5.2f} {plan.effort:>8.3f} "
               f"{plan.knot_integration_error:>7.1e} {wall:>6.1f} | {ours:>8.3f} {ours_err:>7.1e} "
               f"| {ref:>8.3f} {deep.duration_s:>5.2f} {ref_err:>7.1e} {deep_wall:>6.1f} | "
-              f"{ratio:>6.3f} {'yes' if ratio <= 1.01 else 'NO'}", flush=True)
+              f"{known:>8.3f} | {ratio:>6.3f} {'yes' if ratio <= 1.01 else 'NO'}", flush=True)
     if ratios:
         within = sum(r <= 1.01 for r in ratios)
         print(f"# within 1 % of the best known: {within}/{len(ratios)} with an accurate "
