@@ -158,8 +158,9 @@ def main(argv=None) -> int:
         ours, ours_err = accurate_cost(problem, plan)
         ref, ref_err = accurate_cost(problem, deep)
         known = stored_cost(problem, name)
-        best = min((c for c in (ours, ref, known) if np.isfinite(c)), default=float("nan"))
-        ratio = ours / best
+        accurate_refs = [c for c, err in ((ours, ours_err), (ref, ref_err)) if err <= ACCURATE]
+        best = min((c for c in (*accurate_refs, known) if np.isfinite(c)), default=float("nan"))
+        ratio = ours / best if ours_err <= ACCURATE else float("nan")
         if np.isfinite(ratio):  # else neither plan re-solves accurately: no reference
             ratios.append(ratio)
         print(f"{name:<44} {problem.knots:>5} | {plan.duration_s:>5.2f} {plan.effort:>8.3f} "
