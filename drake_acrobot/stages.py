@@ -139,13 +139,20 @@ class Hop:
     def apply(self, t: np.ndarray, x: np.ndarray, n: int, seed: int) -> np.ndarray:
         """The states ``x`` (K, 2n) at the knot times ``t``, shaken."""
         a = np.random.default_rng((seed, self.index)).normal(0.0, self.sigma, (3, n))
-        T = t[-1]
-        s = t / T
         out = np.array(x, dtype=float)
-        for k, weights in enumerate(a, start=1):
-            out[:, :n] += np.outer(np.sin(k * math.pi * s), weights)
-            out[:, n:] += np.outer(k * math.pi / T * np.cos(k * math.pi * s), weights)
+        add_sine_modes(out[:, :n], out[:, n:], t, a)
         return out
+
+
+def add_sine_modes(q: np.ndarray, v: np.ndarray, t: np.ndarray, weights: np.ndarray) -> None:
+    """Add ``sum_k weights[k-1] sin(k pi t/T)`` (k = 1, 2, ...; rad) to the angles ``q`` (K, n)
+    and its time derivative to the speeds ``v`` (K, n), in place: the smooth perturbation of
+    a start's guess and of a :class:`Hop`, zero at both ends."""
+    T = t[-1]
+    s = t / T
+    for k, a in enumerate(weights, start=1):
+        q += np.outer(np.sin(k * math.pi * s), a)
+        v += np.outer(k * math.pi / T * np.cos(k * math.pi * s), a)
 
 
 @dataclass(frozen=True)

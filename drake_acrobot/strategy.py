@@ -51,7 +51,7 @@ from .accuracy import equidistribute, knot_integration_errors, objective
 from .errors import ProblemError
 from .params import DEFAULT_MESH_TOLERANCE
 from .solvers import solve_program
-from .stages import Final, Hop, Mesh, Refine, Seed, StageReport, Start, Warp
+from .stages import Final, Hop, Mesh, Refine, Seed, StageReport, Start, Warp, add_sine_modes
 from .transcription import HermiteSimpson, hermite_trajectories
 
 __all__ = ["DEFAULT_STRATEGY", "PLAIN", "Strategy", "equidistribute", "knot_schedule",
@@ -387,9 +387,7 @@ def initial_guess(problem, start: Start, knots: int, seed: int = 0) -> Piecewise
     if start.index > 0:
         rng = np.random.default_rng(seed)
         weights = rng.normal(0.0, 1.0, (start.index, 3, n))[-1]  # start j's own draw
-        for k, a in zip((1, 2, 3), weights, strict=True):
-            q += np.outer(a, np.sin(k * np.pi * s))
-            qd += np.outer(a, k * np.pi / T * np.cos(k * np.pi * s))
+        add_sine_modes(q.T, qd.T, t, weights)  # (K, n) views of the (n, K) arrays
     if start.winding and n > 1:
         q[start.joint] += 2 * np.pi * start.winding * np.sin(np.pi * s)
         qd[start.joint] += 2 * np.pi * start.winding * np.pi / T * np.cos(np.pi * s)
