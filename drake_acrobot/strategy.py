@@ -111,8 +111,14 @@ class Strategy:
         path: the search stages of every start, declared (e.g. ``(Seed(11), Refine(21),
             Refine(41))``); None: ``Seed(seed_knots)`` then a :class:`Refine` per grid of
             :func:`knot_schedule` up to the problem's knots.
-        retry_starts: if no start completes, this many further starts, and the first round's
-            starts whose seed IPOPT's cap ended, run with ``RETRY_SEED_FACTOR`` times the cap.
+        retry_starts, retry_continuation: if no start completes, a retry round: this many
+            further starts, and the first round's starts again, with ``RETRY_SEED_FACTOR``
+            times the seed cap and the effort limits' continuation ``retry_continuation``
+            (default: at the chain's own limits from the seed on; None: ``continuation``,
+            and then only the starts whose seed the cap ended run again). Measured
+            (docs/benchmarks.md, random acrobot 20: its unlimited optima need up to 7 times
+            its 7.1 N*m, and every step from them to the limit ran out of iterations; seeded
+            at the limit, 4 of 20 starts complete).
         local_rounds, local_optima, warps: local search: up to ``local_rounds`` rounds, each
             retiming the ``local_optima`` cheapest optima not retimed yet by every ``warps``
             entry (amount, waves); a round that finds nothing ``LOCAL_GAIN`` cheaper ends it
@@ -162,6 +168,7 @@ class Strategy:
     duration_continuation: tuple[float, float] | None = (0.5, 1.0)
     path: tuple | None = None
     retry_starts: int = 10
+    retry_continuation: tuple[float | None, ...] | None = (1.0,)
     local_rounds: int = 2
     local_optima: int = 2
     warps: tuple[tuple[float, int], ...] = DEFAULT_WARPS
@@ -213,10 +220,15 @@ class Strategy:
             if not all(isinstance(w, int) and not isinstance(w, bool) for w in value) or (
                     name == "windings" and not value):
                 raise ProblemError(f"Strategy.{name} must be integers, got {value!r}")
-        if not self.continuation or self.continuation[-1] != 1.0 or not all(
-                c is None or (isinstance(c, int | float) and c >= 1) for c in self.continuation):
-            raise ProblemError("Strategy.continuation must be effort scales (None: unlimited, "
-                               f"else >= 1) ending with 1.0, got {self.continuation!r}")
+        for name in ("continuation", "retry_continuation"):
+            value = getattr(self, name)
+            if name == "retry_continuation" and value is None:
+                continue
+            if not isinstance(value, tuple) or not value or value[-1] != 1.0 or not all(
+                    c is None or (isinstance(c, int | float) and not isinstance(c, bool)
+                                  and c >= 1) for c in value):
+                raise ProblemError(f"Strategy.{name} must be effort scales (None: unlimited, "
+                                   f"else >= 1) ending with 1.0, got {value!r}")
         if self.path is not None and (not self.path or not isinstance(self.path[0], Seed) or not
                                       all(isinstance(s, Refine | Mesh) for s in self.path[1:])):
             raise ProblemError("Strategy.path must be a Seed followed by Refine and Mesh stages")
@@ -227,6 +239,13 @@ class Strategy:
         for every elbow beyond the first (:meth:`starts`)."""
         further = max(0, problem.params.n_links - 2)
         return self.seed_starts + 2 * len(self.elbow_windings) * further
+
+    def retry_strategy(self, problem) -> Strategy:
+        """The retry round's strategy: the seed cap ``RETRY_SEED_FACTOR`` times longer, the
+        continuation ``retry_continuation``."""
+        return replace(self, seed_max_iterations=math.ceil(
+            RETRY_SEED_FACTOR * self.seed_iterations_for(problem)),
+            continuation=self.retry_continuation or self.continuation)
 
     def seed_iterations_for(self, problem) -> int:
         """IPOPT's cap per seed of ``problem`` (see docs/benchmarks.md for the measurements):
@@ -765,16 +784,17 @@ def search(problem, strategy: Strategy, refiner: str, pool: Executor,
     complete = run([(problem, s, strategy.search_path(problem, s), strategy, refiner, None)
                     for s in starts], [s.label for s in starts])
     if not complete and strategy.retry_starts > 0:
-        retry = replace(strategy, seed_max_iterations=math.ceil(
-            RETRY_SEED_FACTOR * strategy.seed_iterations_for(problem)))
-        capped = [s for s in starts if _seed_capped(reports, s.label)]
+        retry = strategy.retry_strategy(problem)
+        other_path = problem.params.limited and retry.continuation != strategy.continuation
+        again = [s for s in starts if other_path or _seed_capped(reports, s.label)]
         more = [replace(s, retry=True) for s in
-                capped + retry.starts(problem, strategy.starts_for(problem),
-                                      strategy.retry_starts)]
+                again + retry.starts(problem, strategy.starts_for(problem),
+                                     strategy.retry_starts)]
         if say is not None:
+            limits = ", solved at the effort limits" if other_path else ""
             say(f"no start reached {problem.knots} knots; trying {len(more)} more starts "
-                f"({len(capped)} again) with seeds capped at "
-                f"{retry.seed_iterations_for(problem)} iterations")
+                f"({len(again)} again) with seeds capped at "
+                f"{retry.seed_iterations_for(problem)} iterations{limits}")
         run([(problem, s, retry.search_path(problem, s), retry, refiner, None) for s in more],
             [s.label for s in more])
     retimed: set[str] = set()
