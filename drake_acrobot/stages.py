@@ -81,7 +81,8 @@ class Start:
     (``2 pi winding sin(pi t/T)``), over
     ``duration`` s (None: the problem's nominal duration); ``retry``: one of the retry round
     (a longer seed budget); ``free``: its path leaves a fixed duration free at first
-    (``Strategy.duration_continuation``)."""
+    (``Strategy.duration_continuation``); ``at_limits``: its path solves at the chain's own
+    effort limits from the seed on (no continuation in the limit)."""
 
     index: int
     winding: int = 0
@@ -89,6 +90,7 @@ class Start:
     retry: bool = False
     free: bool = False
     joint: int = 1
+    at_limits: bool = False
 
     @property
     def label(self) -> str:
@@ -96,7 +98,9 @@ class Start:
         turns = "" if not self.winding else f", {where} {self.winding:+d} turn"
         span = "" if self.duration is None else f", {self.duration:.3g} s"
         free = ", free T" if self.free else ""
-        return f"start {self.index + 1}{turns}{span}{free}{' (retry)' if self.retry else ''}"
+        limits = ", at the limits" if self.at_limits else ""
+        return (f"start {self.index + 1}{turns}{span}{free}{limits}"
+                f"{' (retry)' if self.retry else ''}")
 
 
 @dataclass(frozen=True)

@@ -12,7 +12,9 @@ strategy, every step of it data (:mod:`drake_acrobot.stages`):
    :mod:`drake_acrobot.transcription` warm-started from the last. Starts are independent
    tasks for an executor: a process pool by default, any ``concurrent.futures.Executor`` the
    caller passes (a Dask client's runs them on a cluster). If none completes, more starts run,
-   with a longer seed budget.
+   with a longer seed budget, and every start again solved at the chain's own effort limits
+   from the seed on (the step from an unlimited optimum down to a tight limit is what fails
+   most).
 2. *local search*: the cheapest distinct optima are retimed (:class:`Warp`: the same swings,
    earlier or later) and re-solved on the problem's grid, for a few rounds while that finds
    cheaper ones: optima of this problem differ largely in the timing of the same motion, and
@@ -111,14 +113,14 @@ class Strategy:
         path: the search stages of every start, declared (e.g. ``(Seed(11), Refine(21),
             Refine(41))``); None: ``Seed(seed_knots)`` then a :class:`Refine` per grid of
             :func:`knot_schedule` up to the problem's knots.
-        retry_starts, retry_continuation: if no start completes, a retry round: this many
-            further starts, and the first round's starts again, with ``RETRY_SEED_FACTOR``
-            times the seed cap and the effort limits' continuation ``retry_continuation``
-            (default: at the chain's own limits from the seed on; None: ``continuation``,
-            and then only the starts whose seed the cap ended run again). Measured
-            (docs/benchmarks.md, random acrobot 20: its unlimited optima need up to 7 times
-            its 7.1 N*m, and every step from them to the limit ran out of iterations; seeded
-            at the limit, 4 of 20 starts complete).
+        retry_starts, retry_at_limits: if no start completes, a retry round, with
+            ``RETRY_SEED_FACTOR`` times the seed cap: the first round's starts whose seed the
+            cap ended and ``retry_starts`` further starts; with ``retry_at_limits`` and effort
+            limits, also all of these (the first round's and the further ones) solved at the
+            chain's own limits from the seed on. Measured (docs/benchmarks.md, random acrobot
+            20: its unlimited optima need up to 7 times its 7.1 N*m, and every first-round
+            step from them to the limit ran out of iterations; seeded at the limit, 4 of 20
+            starts complete).
         local_rounds, local_optima, warps: local search: up to ``local_rounds`` rounds, each
             retiming the ``local_optima`` cheapest optima not retimed yet by every ``warps``
             entry (amount, waves); a round that finds nothing ``LOCAL_GAIN`` cheaper ends it
@@ -168,7 +170,7 @@ class Strategy:
     duration_continuation: tuple[float, float] | None = (0.5, 1.0)
     path: tuple | None = None
     retry_starts: int = 10
-    retry_continuation: tuple[float | None, ...] | None = (1.0,)
+    retry_at_limits: bool = True
     local_rounds: int = 2
     local_optima: int = 2
     warps: tuple[tuple[float, int], ...] = DEFAULT_WARPS
@@ -220,15 +222,14 @@ class Strategy:
             if not all(isinstance(w, int) and not isinstance(w, bool) for w in value) or (
                     name == "windings" and not value):
                 raise ProblemError(f"Strategy.{name} must be integers, got {value!r}")
-        for name in ("continuation", "retry_continuation"):
-            value = getattr(self, name)
-            if name == "retry_continuation" and value is None:
-                continue
-            if not isinstance(value, tuple) or not value or value[-1] != 1.0 or not all(
-                    c is None or (isinstance(c, int | float) and not isinstance(c, bool)
-                                  and c >= 1) for c in value):
-                raise ProblemError(f"Strategy.{name} must be effort scales (None: unlimited, "
-                                   f"else >= 1) ending with 1.0, got {value!r}")
+        if not self.continuation or self.continuation[-1] != 1.0 or not all(
+                c is None or (isinstance(c, int | float) and not isinstance(c, bool) and c >= 1)
+                for c in self.continuation):
+            raise ProblemError("Strategy.continuation must be effort scales (None: unlimited, "
+                               f"else >= 1) ending with 1.0, got {self.continuation!r}")
+        if not isinstance(self.retry_at_limits, bool):
+            raise ProblemError(f"Strategy.retry_at_limits must be True or False, "
+                               f"got {self.retry_at_limits!r}")
         if self.path is not None and (not self.path or not isinstance(self.path[0], Seed) or not
                                       all(isinstance(s, Refine | Mesh) for s in self.path[1:])):
             raise ProblemError("Strategy.path must be a Seed followed by Refine and Mesh stages")
@@ -239,13 +240,6 @@ class Strategy:
         for every elbow beyond the first (:meth:`starts`)."""
         further = max(0, problem.params.n_links - 2)
         return self.seed_starts + 2 * len(self.elbow_windings) * further
-
-    def retry_strategy(self, problem) -> Strategy:
-        """The retry round's strategy: the seed cap ``RETRY_SEED_FACTOR`` times longer, the
-        continuation ``retry_continuation``."""
-        return replace(self, seed_max_iterations=math.ceil(
-            RETRY_SEED_FACTOR * self.seed_iterations_for(problem)),
-            continuation=self.retry_continuation or self.continuation)
 
     def seed_iterations_for(self, problem) -> int:
         """IPOPT's cap per seed of ``problem`` (see docs/benchmarks.md for the measurements):
@@ -270,12 +264,14 @@ class Strategy:
     def search_path(self, problem, start: Start | None = None) -> tuple:
         """The declared stages of every start: ``path``, or the default chain: a Seed and a
         Refine per grid of :func:`knot_schedule`, at the effort limits' first continuation
-        scale, then a Refine on the problem's grid at each further scale (skipped for a chain
-        without limits), then the Mesh (unless ``mesh_tolerance`` is None)."""
+        scale (the limits themselves for a start ``at_limits``), then a Refine on the
+        problem's grid at each further scale (skipped for a chain without limits), then the
+        Mesh (unless ``mesh_tolerance`` is None)."""
         if self.path is not None:
             return self.path
         schedule = knot_schedule(self.seed_knots, problem.knots)
-        scales = list(self.continuation) if problem.params.limited else [1.0]
+        at_limits = start is not None and start.at_limits
+        scales = list(self.continuation) if problem.params.limited and not at_limits else [1.0]
         first = scales[0]
         free = self.duration_continuation if start is not None and start.free else None
         stages = [Seed(schedule[0], "ipopt", None, self.seed_tolerance, first, free),
@@ -784,17 +780,18 @@ def search(problem, strategy: Strategy, refiner: str, pool: Executor,
     complete = run([(problem, s, strategy.search_path(problem, s), strategy, refiner, None)
                     for s in starts], [s.label for s in starts])
     if not complete and strategy.retry_starts > 0:
-        retry = strategy.retry_strategy(problem)
-        other_path = problem.params.limited and retry.continuation != strategy.continuation
-        again = [s for s in starts if other_path or _seed_capped(reports, s.label)]
-        more = [replace(s, retry=True) for s in
-                again + retry.starts(problem, strategy.starts_for(problem),
-                                     strategy.retry_starts)]
+        retry = replace(strategy, seed_max_iterations=math.ceil(
+            RETRY_SEED_FACTOR * strategy.seed_iterations_for(problem)))
+        capped = [s for s in starts if _seed_capped(reports, s.label)]
+        new = retry.starts(problem, strategy.starts_for(problem), strategy.retry_starts)
+        more = [replace(s, retry=True) for s in capped + new]
+        if strategy.retry_at_limits and problem.params.limited:
+            more += [replace(s, retry=True, at_limits=True) for s in starts + new]
         if say is not None:
-            limits = ", solved at the effort limits" if other_path else ""
-            say(f"no start reached {problem.knots} knots; trying {len(more)} more starts "
-                f"({len(again)} again) with seeds capped at "
-                f"{retry.seed_iterations_for(problem)} iterations{limits}")
+            say(f"no start reached {problem.knots} knots; trying {len(more)} more paths "
+                f"({len(capped)} capped seeds again, {len(new)} new starts"
+                f"{', and all at the effort limits' if len(more) > len(capped + new) else ''}) "
+                f"with seeds capped at {retry.seed_iterations_for(problem)} iterations")
         run([(problem, s, retry.search_path(problem, s), retry, refiner, None) for s in more],
             [s.label for s in more])
     retimed: set[str] = set()

@@ -146,29 +146,32 @@ def test_the_retry_reruns_capped_seeds_with_a_longer_budget_and_new_starts(monke
     script = Script(monkeypatch, rule)
     plan = plan_swingup(PROBLEM, solver="snopt", strategy=Strategy(
         seed_starts=2, seed_max_iterations=4, retry_starts=1, local_rounds=0,
-        retry_continuation=None, **SCRIPTED))
+        retry_at_limits=False, **SCRIPTED))
     seeds = [(c[0], c[4]) for c in script.calls if c[1] == "seed"]
     assert seeds == [("start 1", 4), ("start 2", 4), ("start 1 (retry)", 10),
                      ("start 3 (retry)", 10)]  # ceil(2.5 * 4)
     assert plan.success and plan.optima[0]["found_by"] == "start 3 (retry)"
 
 
-def test_by_default_the_retry_solves_every_start_at_the_effort_limits(monkeypatch):
+def test_the_retry_also_solves_every_start_at_the_effort_limits(monkeypatch):
     def rule(label, stage, knots, limited):
         if "(retry)" not in label:  # the first round: every step to the limit fails
             return None if limited else 100.0
-        return 40.0 if label == "start 2 (retry)" else None
+        return 40.0 if label == "start 2, at the limits (retry)" else None
 
     script = Script(monkeypatch, rule)
     plan = plan_swingup(PROBLEM, solver="snopt", strategy=Strategy(
         seed_starts=2, seed_max_iterations=4, retry_starts=1, local_rounds=0, **SCRIPTED))
     seeds = [(c[0], c[4], c[5]) for c in script.calls if c[1] == "seed"]
     assert seeds == [("start 1", 4, False), ("start 2", 4, False),  # unlimited first
-                     ("start 1 (retry)", 10, True), ("start 2 (retry)", 10, True),
-                     ("start 3 (retry)", 10, True)]  # every start again, at the limits
-    retry = [c for c in script.calls if "(retry)" in c[0]]
-    assert all(c[5] for c in retry)  # no stage of the retry drops the limits
-    assert plan.success and plan.optima[0]["found_by"] == "start 2 (retry)"
+                     ("start 3 (retry)", 10, False),  # as before: a new start
+                     # and every start, the first round's too, at the limits
+                     ("start 1, at the limits (retry)", 10, True),
+                     ("start 2, at the limits (retry)", 10, True),
+                     ("start 3, at the limits (retry)", 10, True)]
+    at_limits = [c for c in script.calls if "at the limits" in c[0]]
+    assert at_limits and all(c[5] for c in at_limits)  # no stage of theirs drops the limits
+    assert plan.success and plan.optima[0]["found_by"] == "start 2, at the limits (retry)"
 
 
 def test_without_limits_the_retry_reruns_only_capped_seeds(monkeypatch):
@@ -287,8 +290,7 @@ def test_quick_is_a_smaller_strategy():
     (dict(mesh_tolerance=0.0), "mesh_tolerance"), (dict(mesh_tolerance=float("nan")),
                                                    "mesh_tolerance"),
     (dict(mesh_rounds=0), "mesh_rounds"), (dict(retry_starts=-1), "retry_starts"),
-    (dict(retry_continuation=(2.0,)), "retry_continuation"),
-    (dict(retry_continuation=()), "retry_continuation"),
+    (dict(retry_at_limits=1), "retry_at_limits"),
     (dict(refiner="cplex"), "refiner"), (dict(continuation=(None, 2.0)), "ending with 1.0"),
     (dict(continuation=(0.5, 1.0)), "continuation"), (dict(windings=()), "windings"),
     (dict(windings=(0, True)), "windings"), (dict(seed_starts=2.0), "seed_starts"),
