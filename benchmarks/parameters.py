@@ -1,12 +1,14 @@
 """How often the default strategy plans the swing-up for acrobots other than the default one.
 
 Seeded random masses (``--masses A B``, kg) and lengths (``--lengths A B``, m), drawn
-uniformly per link; the default problem otherwise (hanging to upright in 4 s, 41 knots,
-|u| <= ``--torque-limit`` N*m, the default mesh tolerance unless ``--mesh-tolerance``). Prints
-one row per parameter set (success, cost, solve time, starts tried, worst segment error of the
-knots integrated independently, whether it meets the tolerance) and the counts. Whether the
-failures are infeasible problems or strategy misses is not known from this alone: rerun a
-failing row with a larger limit.
+uniformly per link; the default problem otherwise (hanging to upright in the chain's default
+duration and knots, |u| <= ``--torque-limit`` N*m, the default mesh tolerance unless
+``--mesh-tolerance``). Prints one row per parameter set (success, cost, solve time, paths run:
+starts and restarts, worst segment error of the knots integrated independently, whether it
+meets the tolerance) and the counts. Whether the failures are infeasible problems or strategy
+misses is not known from this alone: rerun a failing row with a larger limit.
+``--no-retry-at-limits``: the retry round (no start completed) without its paths solved at
+the effort limits from the seed on (``Strategy.retry_at_limits``), for comparison.
 
     python benchmarks/parameters.py --links 2 --cases 6
 """
@@ -34,12 +36,14 @@ def main(argv=None) -> int:
     parser.add_argument("--seed", type=int, default=42)
     parser.add_argument("--mesh-tolerance", type=lambda v: None if v == "none" else float(v),
                         default=DEFAULT_MESH_TOLERANCE, help="rad, rad/s, or 'none'")
+    parser.add_argument("--no-retry-at-limits", action="store_true")
     args = parser.parse_args(argv)
     rng = np.random.default_rng(args.seed)
-    print(f"{'masses kg':>14} {'lengths m':>14} | {'ok':>5} {'cost':>8} {'s':>6} {'starts':>6} "
+    print(f"{'masses kg':>14} {'lengths m':>14} | {'ok':>5} {'cost':>8} {'s':>6} {'paths':>6} "
           f"{'worst':>8} {'meets':>5}")
     solved = accurate = 0
-    strategy = Strategy(mesh_tolerance=args.mesh_tolerance)
+    strategy = Strategy(mesh_tolerance=args.mesh_tolerance,
+                        retry_at_limits=not args.no_retry_at_limits)
     for _ in range(args.cases):
         p = AcrobotParams(masses=rng.uniform(*args.masses, args.links).round(2).tolist(),
                           lengths=rng.uniform(*args.lengths, args.links).round(2).tolist(),

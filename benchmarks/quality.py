@@ -9,8 +9,9 @@ For each problem, in one run:
   ranked, up to four rounds of local search from four optima, 80 basin hops from the
   cheapest, up to six polished);
 * both plans' *accurate* costs: each one re-solved on a fine uniform grid (8 times the
-  segments, warm-started, IPOPT), whose every segment integrated on its own lands within
-  1e-3 of the next knot (the column ``acc err``; an accurate optimum of the same basin).
+  segments, 16 where 8 miss, warm-started, IPOPT), whose every segment integrated on its own
+  lands within 1e-3 of the next knot (the column ``acc err``; an accurate optimum of the same
+  basin).
 
 The reference cost is the cheapest accurate cost of the two and, where
 ``benchmarks/reference/<problem>.csv`` holds the knots of a cheaper optimum found once by a
@@ -25,7 +26,8 @@ lengths 0.5-1.5 m, torque limits 6-15 N*m, their default duration and knots), an
 own acrobot with its URDF read back and an 8 N*m elbow, the DFKI acrobot, the 4- and 5-link
 point-mass chains).
 
-    python benchmarks/quality.py --random 20          # about half an hour on 2 cores
+    python benchmarks/quality.py --random 20          # about 40 minutes on 2 cores
+    python benchmarks/quality.py --random 20 --only random --rows 9 12   # two of them
     python benchmarks/quality.py --only default --links 3
     python benchmarks/quality.py --only chains --chains drake_acrobot dfki_acrobot chain_4link
 """
@@ -78,10 +80,19 @@ def stored_cost(problem, name: str) -> float:
 
 def accurate(problem, t, x, u) -> tuple[float, float]:
     """(effort, worst segment error) of the knots (t, x, u) re-solved on a fine grid of
-    ``FINE`` segments per segment, the duration fixed at ``t[-1]``."""
+    ``FINE`` segments per segment, the duration fixed at ``t[-1]``; where that misses
+    ``ACCURATE``, on one twice as fine (a fast elbow turn may need it)."""
+    cost, worst = _resolved(problem, t, x, u, FINE)
+    if worst > ACCURATE:
+        cost, worst = min((cost, worst), _resolved(problem, t, x, u, 2 * FINE),
+                          key=lambda r: r[1])
+    return cost, worst
+
+
+def _resolved(problem, t, x, u, fine: int) -> tuple[float, float]:
     fixed = replace(problem, duration=float(t[-1]), min_duration=None, max_duration=None,
                     duration_weight=0.0)
-    knots = FINE * (len(t) - 1) + 1
+    knots = fine * (len(t) - 1) + 1
     program = HermiteSimpson(fixed, knots)
     program.set_initial_trajectory(*hermite_trajectories(problem.params, t, x, u))
     out = solve_program(program.prog, "ipopt", max_iterations=1000, tolerance=1e-9,
@@ -133,8 +144,14 @@ def main(argv=None) -> int:
                         choices=["drake_acrobot", "dfki_acrobot", "chain_4link", "chain_5link"])
     parser.add_argument("--only", choices=["default", "random", "chains"],
                         help="only these rows")
+    parser.add_argument("--rows", type=int, nargs="+",
+                        help="of the random acrobots, only these (1-based)")
     args = parser.parse_args(argv)
     rows = problems(args.links, args.random, args.seed, args.chains)
+    if args.rows:
+        picked = {f"random {k} " for k in args.rows}
+        rows = [r for r in rows if not r[0].startswith("random")
+                or r[0].startswith(tuple(picked))]
     if args.only is not None:
         kinds = {"default": lambda n: not n.startswith(("random", "chain ")),
                  "random": lambda n: n.startswith("random"),
