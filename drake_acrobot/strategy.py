@@ -115,9 +115,10 @@ class Strategy:
             :func:`knot_schedule` up to the problem's knots.
         retry_starts, retry_at_limits: if no start completes, a retry round, with
             ``RETRY_SEED_FACTOR`` times the seed cap: the first round's starts whose seed the
-            cap ended and ``retry_starts`` further starts; with ``retry_at_limits`` and effort
-            limits, also all of these (the first round's and the further ones) solved at the
-            chain's own limits from the seed on. Measured (docs/benchmarks.md, random acrobot
+            cap ended and ``retry_starts`` further starts; with ``retry_at_limits``, where the
+            paths begin at other than the effort limits (a continuation, no declared
+            ``path``), also all of these (the first round's and the further ones) solved at
+            the chain's own limits from the seed on. Measured (docs/benchmarks.md, random acrobot
             20: its unlimited optima need up to 7 times its 7.1 N*m, and every first-round
             step from them to the limit ran out of iterations; seeded at the limit, 4 of 20
             starts complete).
@@ -785,7 +786,7 @@ def search(problem, strategy: Strategy, refiner: str, pool: Executor,
         capped = [s for s in starts if _seed_capped(reports, s.label)]
         new = retry.starts(problem, strategy.starts_for(problem), strategy.retry_starts)
         more = [replace(s, retry=True) for s in capped + new]
-        if strategy.retry_at_limits and problem.params.limited:
+        if strategy.retry_at_limits and _continues_in_limits(problem, strategy):
             more += [replace(s, retry=True, at_limits=True) for s in starts + new]
         if say is not None:
             say(f"no start reached {problem.knots} knots; trying {len(more)} more paths "
@@ -832,6 +833,13 @@ def search(problem, strategy: Strategy, refiner: str, pool: Executor,
         if best.cost < base.cost * (1 - HOP_GAIN) and strategy.warps:
             retime([best])  # a new basin: its retimings, once
     return SearchResult(tuple(reports), tuple(ranked))
+
+
+def _continues_in_limits(problem, strategy: Strategy) -> bool:
+    """Whether the starts' paths solve their first stages at other than the chain's own
+    effort limits (else a start ``at_limits`` would run the same path)."""
+    return (problem.params.limited and strategy.path is None
+            and strategy.continuation[0] != 1.0)
 
 
 def _promising(complete: list[Candidate], most: int) -> list[Candidate]:

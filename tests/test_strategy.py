@@ -174,15 +174,20 @@ def test_the_retry_also_solves_every_start_at_the_effort_limits(monkeypatch):
     assert plan.success and plan.optima[0]["found_by"] == "start 2, at the limits (retry)"
 
 
-def test_without_limits_the_retry_reruns_only_capped_seeds(monkeypatch):
-    free = SwingUpProblem(default_params(2, torque_limit=None), knots=41, duration=4.0)
-
+@pytest.mark.parametrize("problem, settings", [
+    (SwingUpProblem(default_params(2, torque_limit=None), knots=41, duration=4.0), {}),
+    (PROBLEM, dict(continuation=(1.0,))),  # the paths are at the limits already
+    (PROBLEM, dict(path=(Seed(11), Refine(41)))),  # declared: nothing to change
+])
+def test_where_paths_begin_at_the_limits_the_retry_reruns_only_capped_seeds(
+        monkeypatch, problem, settings):
     def rule(label, stage, knots, limited):
         return "cap" if label == "start 1" else None
 
     script = Script(monkeypatch, rule)
-    plan_swingup(free, solver="snopt", strategy=Strategy(
-        seed_starts=2, seed_max_iterations=4, retry_starts=1, local_rounds=0, **SCRIPTED))
+    plan_swingup(problem, solver="snopt", strategy=Strategy(
+        seed_starts=2, seed_max_iterations=4, retry_starts=1, local_rounds=0,
+        **{**SCRIPTED, **settings}))
     assert script.labels("seed") == ["start 1", "start 2", "start 1 (retry)",
                                      "start 3 (retry)"]
 
