@@ -785,13 +785,14 @@ def search(problem, strategy: Strategy, refiner: str, pool: Executor,
             RETRY_SEED_FACTOR * strategy.seed_iterations_for(problem)))
         capped = [s for s in starts if _seed_capped(reports, s.label)]
         new = retry.starts(problem, strategy.starts_for(problem), strategy.retry_starts)
+        at_limits = strategy.retry_at_limits and _continues_in_limits(problem, strategy)
         more = [replace(s, retry=True) for s in capped + new]
-        if strategy.retry_at_limits and _continues_in_limits(problem, strategy):
+        if at_limits:
             more += [replace(s, retry=True, at_limits=True) for s in starts + new]
         if say is not None:
             say(f"no start reached {problem.knots} knots; trying {len(more)} more paths "
                 f"({len(capped)} capped seeds again, {len(new)} new starts"
-                f"{', and all at the effort limits' if len(more) > len(capped + new) else ''}) "
+                f"{', and all at the effort limits' if at_limits else ''}) "
                 f"with seeds capped at {retry.seed_iterations_for(problem)} iterations")
         run([(problem, s, retry.search_path(problem, s), retry, refiner, None) for s in more],
             [s.label for s in more])
