@@ -82,7 +82,8 @@ class Start:
     ``duration`` s (None: the problem's nominal duration); ``retry``: one of the retry round
     (a longer seed budget); ``free``: its path leaves a fixed duration free at first
     (``Strategy.duration_continuation``); ``at_limits``: its path solves at the chain's own
-    effort limits from the seed on (no continuation in the limit)."""
+    effort limits from the seed on (no continuation in the limit); ``continuation``: the
+    effort limits' scales its path goes through (None: ``Strategy.continuations[0]``)."""
 
     index: int
     winding: int = 0
@@ -91,6 +92,7 @@ class Start:
     free: bool = False
     joint: int = 1
     at_limits: bool = False
+    continuation: tuple[float | None, ...] | None = None
 
     @property
     def label(self) -> str:
@@ -99,6 +101,9 @@ class Start:
         span = "" if self.duration is None else f", {self.duration:.3g} s"
         free = ", free T" if self.free else ""
         limits = ", at the limits" if self.at_limits else ""
+        if self.continuation is not None and not self.at_limits:
+            limits = ", limits " + " -> ".join("none" if c is None else f"x{c:g}"
+                                              for c in self.continuation)
         return (f"start {self.index + 1}{turns}{span}{free}{limits}"
                 f"{' (retry)' if self.retry else ''}")
 

@@ -86,6 +86,13 @@ DEFAULT_WARPS = ((-0.6, 1), (-0.3, 1), (0.3, 1), (0.6, 1), (-0.3, 2), (0.3, 2))
 """The retimings of :class:`Warp` tried from each optimum in local search (amount, waves)."""
 
 
+def _valid_continuation(scales) -> bool:
+    """Effort scales (None: unlimited, else a number >= 1) ending with 1.0."""
+    return bool(scales) and scales[-1] == 1.0 and all(
+        c is None or (isinstance(c, int | float) and not isinstance(c, bool) and c >= 1)
+        for c in scales)
+
+
 @dataclass(frozen=True)
 class Strategy:
     """How to solve (see the module docstring); every default is measured in
@@ -114,14 +121,14 @@ class Strategy:
             Refine(41))``); None: ``Seed(seed_knots)`` then a :class:`Refine` per grid of
             :func:`knot_schedule` up to the problem's knots.
         retry_starts, retry_at_limits: if no start completes, a retry round, with
-            ``RETRY_SEED_FACTOR`` times the seed cap: the first round's starts whose seed the
-            cap ended and ``retry_starts`` further starts; with ``retry_at_limits``, where the
-            paths begin at other than the effort limits (a continuation, no declared
-            ``path``), also all of these (the first round's and the further ones) solved at
-            the chain's own limits from the seed on. Measured (docs/benchmarks.md, random acrobot
-            20: its unlimited optima need up to 7 times its 7.1 N*m, and every first-round
-            step from them to the limit ran out of iterations; seeded at the limit, 4 of 20
-            starts complete).
+            ``RETRY_SEED_FACTOR`` times the seed cap: the first round's paths whose seed the
+            cap ended and ``retry_starts`` further starts (on the first continuation); with
+            ``retry_at_limits``, where paths begin at other than the effort limits (a
+            continuation, no declared ``path``), also all the starts (the first round's and the
+            further ones) solved at the chain's own limits from the seed on. Measured
+            (docs/benchmarks.md, random acrobot 20: its unlimited optima need up to 7 times its
+            7.1 N*m, and every first-round step from them to the limit ran out of iterations;
+            seeded at the limit, 4 of 20 starts complete).
         local_rounds, local_optima, warps: local search: up to ``local_rounds`` rounds, each
             retiming the ``local_optima`` cheapest optima not retimed yet by every ``warps``
             entry (amount, waves); a round that finds nothing ``LOCAL_GAIN`` cheaper ends it
@@ -132,9 +139,13 @@ class Strategy:
             rad; 0: none (the default: measured, 3 links, from an optimum of 104: 80 hops
             took 135-173 s and ended at 54.0, 68.6 and 68.9; from one of 56.4, 36 hops found
             nothing cheaper; docs/benchmarks.md).
-        continuation: the effort limits' scales the path goes through (None: no limit): the
-            grids are solved at the first, then the problem's grid at each of the rest; the
-            last is 1.0, the chain's own limits.
+        continuations: for a chain with effort limits, every start's path runs once per
+            entry: the effort limits' scales that path goes through (None: no limit), the
+            grids solved at the first, then the problem's grid at each of the rest; each ends
+            with 1.0, the chain's own limits. Several, because which basin a path falls into
+            depends on the limit it is first solved at, and most paths fail at one of them
+            (measured, 2-link, 4 s: 3 of 10 starts complete from no limit, 8 of 10 from 3x;
+            random acrobot 8: 102.8 from no limit, 32.6 from 2x; docs/benchmarks.md).
         duration_continuation: (lo, hi): for a fixed duration T, every other pair of starts
             solves its first-scale stages with the duration free in [lo T, hi T], then the
             rest at T (measured, 2-link, 6 s: the free-duration search ends at 6 s on an
@@ -167,7 +178,7 @@ class Strategy:
     max_iterations: int = 1000
     tolerance: float = 1e-8
     refiner: str | None = None
-    continuation: tuple[float | None, ...] = (None, 1.0)
+    continuations: tuple[tuple[float | None, ...], ...] = ((None, 1.0), (2.0, 1.0), (3.0, 1.0))
     duration_continuation: tuple[float, float] | None = (0.5, 1.0)
     path: tuple | None = None
     retry_starts: int = 10
@@ -223,11 +234,15 @@ class Strategy:
             if not all(isinstance(w, int) and not isinstance(w, bool) for w in value) or (
                     name == "windings" and not value):
                 raise ProblemError(f"Strategy.{name} must be integers, got {value!r}")
-        if not self.continuation or self.continuation[-1] != 1.0 or not all(
-                c is None or (isinstance(c, int | float) and not isinstance(c, bool) and c >= 1)
-                for c in self.continuation):
-            raise ProblemError("Strategy.continuation must be effort scales (None: unlimited, "
-                               f"else >= 1) ending with 1.0, got {self.continuation!r}")
+        if not self.continuations or not all(
+                isinstance(path, tuple) and _valid_continuation(path)
+                for path in self.continuations):
+            raise ProblemError("Strategy.continuations must be tuples of effort scales (None: "
+                               f"unlimited, else >= 1) each ending with 1.0, "
+                               f"got {self.continuations!r}")
+        if len(set(self.continuations)) != len(self.continuations):
+            raise ProblemError(f"Strategy.continuations must differ from one another, "
+                               f"got {self.continuations!r}")
         if not isinstance(self.retry_at_limits, bool):
             raise ProblemError(f"Strategy.retry_at_limits must be True or False, "
                                f"got {self.retry_at_limits!r}")
@@ -264,15 +279,18 @@ class Strategy:
 
     def search_path(self, problem, start: Start | None = None) -> tuple:
         """The declared stages of every start: ``path``, or the default chain: a Seed and a
-        Refine per grid of :func:`knot_schedule`, at the effort limits' first continuation
-        scale (the limits themselves for a start ``at_limits``), then a Refine on the
-        problem's grid at each further scale (skipped for a chain without limits), then the
-        Mesh (unless ``mesh_tolerance`` is None)."""
+        Refine per grid of :func:`knot_schedule`, at the first effort-limit scale of the
+        start's continuation (``continuations[0]`` unless the start has its own; the limits
+        themselves for a start ``at_limits``), then a Refine on the problem's grid at each
+        further scale (skipped for a chain without limits), then the Mesh (unless
+        ``mesh_tolerance`` is None)."""
         if self.path is not None:
             return self.path
         schedule = knot_schedule(self.seed_knots, problem.knots)
         at_limits = start is not None and start.at_limits
-        scales = list(self.continuation) if problem.params.limited and not at_limits else [1.0]
+        continuation = (start.continuation if start is not None and start.continuation
+                        else self.continuations[0])
+        scales = list(continuation) if problem.params.limited and not at_limits else [1.0]
         first = scales[0]
         free = self.duration_continuation if start is not None and start.free else None
         stages = [Seed(schedule[0], "ipopt", None, self.seed_tolerance, first, free),
@@ -284,6 +302,15 @@ class Strategy:
         if len(stages) == 1:
             stages.append(Refine(problem.knots, None, None, self.tolerance, 1.0))
         return tuple(stages)
+
+    def with_continuations(self, problem, starts: Sequence[Start]) -> list[Start]:
+        """Every start once per ``continuations`` entry (the first's as they are, the others'
+        with their own), where those paths differ: a chain with effort limits and no declared
+        ``path``; else the starts themselves."""
+        if self.path is not None or not problem.params.limited:
+            return list(starts)
+        return [s if k == 0 else replace(s, continuation=c)
+                for k, c in enumerate(self.continuations) for s in starts]
 
     def rank_path(self) -> tuple:
         """What a promising optimum goes through before optima are compared: the ranking mesh
@@ -336,7 +363,10 @@ class Strategy:
         def names(stages):
             return " -> ".join(_stage_name(s) for s in stages) or "nothing"
 
-        return (f"{self.starts_for(problem)} starts x [{names(self.search_path(problem))}]; the "
+        paths = len(self.with_continuations(problem, [Start(0)]))
+        limits = f" x {paths} effort-limit continuations" if paths > 1 else ""
+        return (f"{self.starts_for(problem)} starts{limits} x "
+                f"[{names(self.search_path(problem))}]; the "
                 f"promising (up to {self.rank_candidates}, within {RANK_RATIO:g} x the "
                 f"cheapest) x [{names(self.rank_path())}]; local search {self.local_rounds} "
                 f"round(s) x {self.local_optima} optima x {len(self.warps)} retimings x "
@@ -365,8 +395,10 @@ def _stage_name(stage) -> str:
 DEFAULT_STRATEGY = Strategy()
 """The package's strategy with its default settings."""
 
-QUICK = Strategy(seed_starts=6, local_rounds=0, rank_candidates=2, polish_candidates=1)
-"""Fewer starts, no local search: a good plan sooner, not the best one (``--quick``)."""
+QUICK = Strategy(seed_starts=6, continuations=((None, 1.0),), local_rounds=0,
+                 rank_candidates=2, polish_candidates=1)
+"""Fewer starts, one effort-limit continuation, no local search: a good plan sooner, not the
+best one (``--quick``)."""
 
 PLAIN = Strategy(use_seed=False, quadratic_cost=False, mesh_tolerance=None)
 """No strategy: stock ``DirectCollocation`` (its own ``AddRunningCost``), one solve at the
@@ -778,12 +810,13 @@ def search(problem, strategy: Strategy, refiner: str, pool: Executor,
         return complete
 
     starts = strategy.starts(problem, 0, strategy.starts_for(problem))
+    paths = strategy.with_continuations(problem, starts)
     complete = run([(problem, s, strategy.search_path(problem, s), strategy, refiner, None)
-                    for s in starts], [s.label for s in starts])
+                    for s in paths], [s.label for s in paths])
     if not complete and strategy.retry_starts > 0:
         retry = replace(strategy, seed_max_iterations=math.ceil(
             RETRY_SEED_FACTOR * strategy.seed_iterations_for(problem)))
-        capped = [s for s in starts if _seed_capped(reports, s.label)]
+        capped = [s for s in paths if _seed_capped(reports, s.label)]
         new = retry.starts(problem, strategy.starts_for(problem), strategy.retry_starts)
         at_limits = strategy.retry_at_limits and _continues_in_limits(problem, strategy)
         more = [replace(s, retry=True) for s in capped + new]
@@ -840,7 +873,7 @@ def _continues_in_limits(problem, strategy: Strategy) -> bool:
     """Whether the starts' paths solve their first stages at other than the chain's own
     effort limits (else a start ``at_limits`` would run the same path)."""
     return (problem.params.limited and strategy.path is None
-            and strategy.continuation[0] != 1.0)
+            and any(c[0] != 1.0 for c in strategy.continuations))
 
 
 def _promising(complete: list[Candidate], most: int) -> list[Candidate]:

@@ -27,7 +27,7 @@ from drake_acrobot.swingup import SwingUpProblem, plan_swingup
 
 PROBLEM = SwingUpProblem(default_params(2), knots=41, duration=4.0)
 SCRIPTED = dict(mesh_tolerance=None, workers=1, windings=(0,),  # the flow alone, plain labels
-                duration_continuation=None)
+                duration_continuation=None, continuations=((None, 1.0),))
 
 
 class Script:
@@ -37,6 +37,7 @@ class Script:
 
     def __init__(self, monkeypatch, rule, final=None):
         self.rule, self.final_rule, self.calls = rule, final or (lambda label: True), []
+        self.limits = []  # (label, stage, the effort limits solved at)
         monkeypatch.setattr(strategy_module, "_solve", self.solve)
         monkeypatch.setattr(strategy_module, "_final", self.final)
 
@@ -44,6 +45,7 @@ class Script:
               times=None, warm_start=False):
         limited = problem.params.limited
         self.calls.append((label, stage, knots, solver, max_iterations, limited))
+        self.limits.append((label, stage, problem.params.torque_limit))
         outcome = self.rule(label, stage, knots, limited)
         ok = outcome not in (None, "cap")
         t = np.linspace(0.0, 4.0, knots) if times is None else np.asarray(times)
@@ -176,7 +178,7 @@ def test_the_retry_also_solves_every_start_at_the_effort_limits(monkeypatch):
 
 @pytest.mark.parametrize("problem, settings", [
     (SwingUpProblem(default_params(2, torque_limit=None), knots=41, duration=4.0), {}),
-    (PROBLEM, dict(continuation=(1.0,))),  # the paths are at the limits already
+    (PROBLEM, dict(continuations=((1.0,),))),  # the paths are at the limits already
     (PROBLEM, dict(path=(Seed(11), Refine(41)))),  # declared: nothing to change
 ])
 def test_where_paths_begin_at_the_limits_the_retry_reruns_only_capped_seeds(
@@ -190,6 +192,35 @@ def test_where_paths_begin_at_the_limits_the_retry_reruns_only_capped_seeds(
         **{**SCRIPTED, **settings}))
     assert script.labels("seed") == ["start 1", "start 2", "start 1 (retry)",
                                      "start 3 (retry)"]
+
+
+def test_every_start_runs_once_per_effort_limit_continuation(monkeypatch):
+    def rule(label, stage, knots, limited):
+        if "x2" in label:  # from twice the limits, both complete; start 2's is cheaper
+            return 40.0 if label.startswith("start 2,") else 60.0
+        return None if limited else 100.0  # the step from no limit to the limits fails
+
+    script = Script(monkeypatch, rule)
+    plan = plan_swingup(PROBLEM, solver="snopt", strategy=Strategy(
+        seed_starts=2, retry_starts=0, local_rounds=0,
+        **{**SCRIPTED, "continuations": ((None, 1.0), (2.0, 1.0))}))
+    assert script.labels("seed") == ["start 1", "start 2", "start 1, limits x2 -> x1",
+                                     "start 2, limits x2 -> x1"]
+    limit = PROBLEM.params.torque_limit[0]
+    path = [(stage, limits) for label, stage, limits in script.limits
+            if label == "start 2, limits x2 -> x1"]
+    assert path[0] == ("seed", (2 * limit,)) and path[-1] == ("refine", (limit,))
+    assert [limits for label, stage, limits in script.limits
+            if label == "start 1" and stage == "seed"] == [(None,)]  # the first: no limit
+    assert plan.success and plan.optima[0]["found_by"] == "start 2, limits x2 -> x1"
+
+
+def test_a_chain_without_effort_limits_runs_each_start_once(monkeypatch):
+    script = Script(monkeypatch, lambda label, stage, knots, limited: 40.0)
+    free = SwingUpProblem(default_params(2, torque_limit=None), knots=41, duration=4.0)
+    plan_swingup(free, solver="snopt", strategy=Strategy(
+        seed_starts=2, local_rounds=0, **{**SCRIPTED, "continuations": ((None, 1.0), (2.0, 1.0))}))
+    assert script.labels("seed") == ["start 1", "start 2"]
 
 
 def test_local_search_retimes_the_cheapest_and_keeps_a_cheaper_find(monkeypatch):
@@ -296,8 +327,10 @@ def test_quick_is_a_smaller_strategy():
                                                    "mesh_tolerance"),
     (dict(mesh_rounds=0), "mesh_rounds"), (dict(retry_starts=-1), "retry_starts"),
     (dict(retry_at_limits=1), "retry_at_limits"),
-    (dict(refiner="cplex"), "refiner"), (dict(continuation=(None, 2.0)), "ending with 1.0"),
-    (dict(continuation=(0.5, 1.0)), "continuation"), (dict(windings=()), "windings"),
+    (dict(refiner="cplex"), "refiner"), (dict(continuations=((None, 2.0),)), "ending with 1.0"),
+    (dict(continuations=((0.5, 1.0),)), "continuations"), (dict(continuations=()), "continu"),
+    (dict(continuations=(None, 1.0)), "tuples of effort scales"),
+    (dict(continuations=((None, 1.0), (None, 1.0))), "differ"), (dict(windings=()), "windings"),
     (dict(windings=(0, True)), "windings"), (dict(seed_starts=2.0), "seed_starts"),
     (dict(elbow_windings=(1.5,)), "elbow_windings"),
     (dict(hops=-1), "hops"), (dict(hop_batch=0), "hop_batch"), (dict(hop_sigmas=()), "hop_sigmas"),
