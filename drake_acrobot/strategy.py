@@ -7,9 +7,10 @@ strategy, every step of it data (:mod:`drake_acrobot.stages`):
 
 1. *search*: every :class:`Start` (the straight line and smooth perturbations of it, some
    turning the elbow a revolution out and back) runs the path
-   ``Seed(11 knots, IPOPT) -> Refine(21) -> ... -> Refine(the problem's knots)`` (refinements
-   by SNOPT for 2 links, IPOPT for more: :meth:`Strategy.refiner_for`), each solve on
-   :mod:`drake_acrobot.transcription` warm-started from the last. Starts are independent
+   ``Seed(11 knots, IPOPT) -> Refine(21) -> ... -> Refine(the problem's knots)`` once per
+   effort-limit continuation (``Strategy.continuations``: from no limit, from 2x and from 3x
+   the limits, each down to the chain's own), each solve on
+   :mod:`drake_acrobot.transcription` warm-started from the last. Paths are independent
    tasks for an executor: a process pool by default, any ``concurrent.futures.Executor`` the
    caller passes (a Dask client's runs them on a cluster). If none completes, more starts run,
    with a longer seed budget, and every start again solved at the chain's own effort limits
@@ -82,6 +83,9 @@ HOP_GAIN = 1e-3
 SAME_OPTIMUM = 1e-6
 """Relative cost difference below which two paths count as one optimum."""
 
+MULTI_CONTINUATIONS = ((None, 1.0), (2.0, 1.0), (3.0, 1.0))
+"""The default effort-limit continuations of a 2-link chain (:meth:`Strategy.continuations_for`)."""
+
 DEFAULT_WARPS = ((-0.6, 1), (-0.3, 1), (0.3, 1), (0.6, 1), (-0.3, 2), (0.3, 2))
 """The retimings of :class:`Warp` tried from each optimum in local search (amount, waves)."""
 
@@ -100,8 +104,9 @@ class Strategy:
 
     Attributes:
         seed_knots: the coarse grid of every start's :class:`Seed`.
-        seed_starts: starts in the first round, and with more than two links
-            ``elbow_windings`` starts more (:meth:`starts_for`); start ``j`` perturbs the
+        seed_starts: the first elbow's starts in the first round (None:
+            :meth:`first_elbow_starts`), and with more than two links ``elbow_windings``
+            starts more (:meth:`starts_for`); start ``j`` perturbs the
             straight line by perturbation ``j`` (0: none) and turns the first elbow
             ``windings[j % len(windings)]`` revolutions out and back.
         windings: see ``seed_starts``.
@@ -140,12 +145,13 @@ class Strategy:
             took 135-173 s and ended at 54.0, 68.6 and 68.9; from one of 56.4, 36 hops found
             nothing cheaper; docs/benchmarks.md).
         continuations: for a chain with effort limits, every start's path runs once per
-            entry: the effort limits' scales that path goes through (None: no limit), the
-            grids solved at the first, then the problem's grid at each of the rest; each ends
-            with 1.0, the chain's own limits. Several, because which basin a path falls into
-            depends on the limit it is first solved at, and most paths fail at one of them
-            (measured, 2-link, 4 s: 3 of 10 starts complete from no limit, 8 of 10 from 3x;
-            random acrobot 8: 102.8 from no limit, 32.6 from 2x; docs/benchmarks.md).
+            entry (None: :meth:`continuations_for`): the effort limits' scales that path goes
+            through (None: no limit), the grids solved at the first, then the problem's grid
+            at each of the rest; each ends with 1.0, the chain's own limits. Several, because
+            which basin a path falls into depends on the limit it is first solved at, and most
+            paths fail at one of them (measured, 2-link, 4 s: 3 of 10 starts complete from no
+            limit, 8 of 10 from 3x; random acrobot 8: 102.8 from no limit, 32.6 from 2x;
+            docs/benchmarks.md).
         duration_continuation: (lo, hi): for a fixed duration T, every other pair of starts
             solves its first-scale stages with the duration free in [lo T, hi T], then the
             rest at T (measured, 2-link, 6 s: the free-duration search ends at 6 s on an
@@ -168,7 +174,7 @@ class Strategy:
     """
 
     seed_knots: int = 11
-    seed_starts: int = 10
+    seed_starts: int | None = None
     windings: tuple[int, ...] = (0, 1)
     elbow_windings: tuple[int, ...] = (1, -1)
     seed: int = 0
@@ -178,7 +184,7 @@ class Strategy:
     max_iterations: int = 1000
     tolerance: float = 1e-8
     refiner: str | None = None
-    continuations: tuple[tuple[float | None, ...], ...] = ((None, 1.0), (2.0, 1.0), (3.0, 1.0))
+    continuations: tuple[tuple[float | None, ...], ...] | None = None
     duration_continuation: tuple[float, float] | None = (0.5, 1.0)
     path: tuple | None = None
     retry_starts: int = 10
@@ -204,6 +210,8 @@ class Strategy:
                   "rank_candidates": 1, "polish_candidates": 1}
         for name, least in counts.items():
             value = getattr(self, name)
+            if name == "seed_starts" and value is None:
+                continue
             if isinstance(value, bool) or not isinstance(value, int) or value < least:
                 raise ProblemError(f"Strategy.{name} must be an integer >= {least}, "
                                    f"got {value!r}")
@@ -234,13 +242,14 @@ class Strategy:
             if not all(isinstance(w, int) and not isinstance(w, bool) for w in value) or (
                     name == "windings" and not value):
                 raise ProblemError(f"Strategy.{name} must be integers, got {value!r}")
-        if not self.continuations or not all(
+        if self.continuations is not None and (not self.continuations or not all(
                 isinstance(path, tuple) and _valid_continuation(path)
-                for path in self.continuations):
+                for path in self.continuations)):
             raise ProblemError("Strategy.continuations must be tuples of effort scales (None: "
                                f"unlimited, else >= 1) each ending with 1.0, "
                                f"got {self.continuations!r}")
-        if len(set(self.continuations)) != len(self.continuations):
+        if self.continuations is not None and (
+                len(set(self.continuations)) != len(self.continuations)):
             raise ProblemError(f"Strategy.continuations must differ from one another, "
                                f"got {self.continuations!r}")
         if not isinstance(self.retry_at_limits, bool):
@@ -251,11 +260,28 @@ class Strategy:
             raise ProblemError("Strategy.path must be a Seed followed by Refine and Mesh stages")
 
     # ------------------------------------------------------------------ rules
+    def first_elbow_starts(self, problem) -> int:
+        """``seed_starts``, or by default 6 for 2 links and 10 for more. Measured
+        (docs/benchmarks.md): 2 links, 6 starts x 3 continuations keep every plan that 10 x 3
+        find on the default problems and random acrobots 8 and 18, in 0.6 times the time;
+        3 links, 6 end at 60.72, 10 at 56.45."""
+        if self.seed_starts is not None:
+            return self.seed_starts
+        return 6 if problem.params.n_links <= 2 else 10
+
+    def continuations_for(self, problem) -> tuple[tuple[float | None, ...], ...]:
+        """``continuations``, or by default: for 2 links, from no limit, from 2x and from 3x
+        the limits (``MULTI_CONTINUATIONS``); for more, from no limit only. Measured
+        (docs/benchmarks.md): 3 links, the three end at the same 56.45 in 1.8 times the time."""
+        if self.continuations is not None:
+            return self.continuations
+        return MULTI_CONTINUATIONS if problem.params.n_links <= 2 else MULTI_CONTINUATIONS[:1]
+
     def starts_for(self, problem) -> int:
-        """The first round's starts: ``seed_starts``, plus two per ``elbow_windings`` entry
-        for every elbow beyond the first (:meth:`starts`)."""
+        """The first round's starts: :meth:`first_elbow_starts`, plus two per
+        ``elbow_windings`` entry for every elbow beyond the first (:meth:`starts`)."""
         further = max(0, problem.params.n_links - 2)
-        return self.seed_starts + 2 * len(self.elbow_windings) * further
+        return self.first_elbow_starts(problem) + 2 * len(self.elbow_windings) * further
 
     def seed_iterations_for(self, problem) -> int:
         """IPOPT's cap per seed of ``problem`` (see docs/benchmarks.md for the measurements):
@@ -289,7 +315,7 @@ class Strategy:
         schedule = knot_schedule(self.seed_knots, problem.knots)
         at_limits = start is not None and start.at_limits
         continuation = (start.continuation if start is not None and start.continuation
-                        else self.continuations[0])
+                        else self.continuations_for(problem)[0])
         scales = list(continuation) if problem.params.limited and not at_limits else [1.0]
         first = scales[0]
         free = self.duration_continuation if start is not None and start.free else None
@@ -310,7 +336,7 @@ class Strategy:
         if self.path is not None or not problem.params.limited:
             return list(starts)
         return [s if k == 0 else replace(s, continuation=c)
-                for k, c in enumerate(self.continuations) for s in starts]
+                for k, c in enumerate(self.continuations_for(problem)) for s in starts]
 
     def rank_path(self) -> tuple:
         """What a promising optimum goes through before optima are compared: the ranking mesh
@@ -337,11 +363,12 @@ class Strategy:
         free duration, durations spread over its interval instead (the longest first:
         minimum effort usually wants it)."""
         out = []
-        further_elbows = range(self.seed_starts, self.starts_for(problem))
+        first_elbow = self.first_elbow_starts(problem)
+        further_elbows = range(first_elbow, self.starts_for(problem))
         per_elbow = 2 * len(self.elbow_windings)
         for j in range(first, first + count):
             if j in further_elbows:
-                k = j - self.seed_starts
+                k = j - first_elbow
                 joint, rest = 2 + k // per_elbow, k % per_elbow
                 winding = self.elbow_windings[rest % len(self.elbow_windings)]
                 pair = rest // len(self.elbow_windings)
@@ -873,7 +900,7 @@ def _continues_in_limits(problem, strategy: Strategy) -> bool:
     """Whether the starts' paths solve their first stages at other than the chain's own
     effort limits (else a start ``at_limits`` would run the same path)."""
     return (problem.params.limited and strategy.path is None
-            and any(c[0] != 1.0 for c in strategy.continuations))
+            and any(c[0] != 1.0 for c in strategy.continuations_for(problem)))
 
 
 def _promising(complete: list[Candidate], most: int) -> list[Candidate]:

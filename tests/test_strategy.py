@@ -317,11 +317,18 @@ def test_a_callers_executor_is_used_and_left_running():
 
 
 def test_quick_is_a_smaller_strategy():
-    assert QUICK.seed_starts < Strategy().seed_starts and QUICK.local_rounds == 0
+    def paths(strategy, problem):
+        return len(strategy.with_continuations(problem, strategy.starts(
+            problem, 0, strategy.starts_for(problem))))
+
+    three = SwingUpProblem(default_params(3), knots=41)
+    assert paths(QUICK, PROBLEM) == 6 and paths(Strategy(), PROBLEM) == 18
+    assert paths(QUICK, three) < paths(Strategy(), three) and QUICK.local_rounds == 0
 
 
 @pytest.mark.parametrize("kwargs, words", [
     (dict(workers=0), "workers"), (dict(seed_starts=0), "seed_starts"),
+    (dict(seed_starts=True), "seed_starts"),
     (dict(seed_knots=2), "seed_knots"), (dict(refine_max_iterations=0), "refine_max_iterations"),
     (dict(mesh_tolerance=0.0), "mesh_tolerance"), (dict(mesh_tolerance=float("nan")),
                                                    "mesh_tolerance"),
@@ -393,8 +400,14 @@ def test_a_free_duration_spreads_the_starts_over_its_interval():
 def test_longer_chains_wind_every_further_elbow_both_ways():
     three = SwingUpProblem(default_params(3), knots=41)
     strategy = Strategy()
-    assert strategy.starts_for(PROBLEM) == 10 and strategy.starts_for(three) == 14
+    # the first elbow's starts: 6 for 2 links, 10 for more (Strategy.first_elbow_starts)
+    assert strategy.starts_for(PROBLEM) == 6 and strategy.starts_for(three) == 14
     assert strategy.starts_for(SwingUpProblem(default_params(4), knots=41)) == 18
+    assert Strategy(seed_starts=3).starts_for(three) == 7
+    # three effort-limit continuations for 2 links, the first only for more
+    assert strategy.continuations_for(PROBLEM) == ((None, 1.0), (2.0, 1.0), (3.0, 1.0))
+    assert strategy.continuations_for(three) == ((None, 1.0),)
+    assert Strategy(continuations=((3.0, 1.0),)).continuations_for(three) == ((3.0, 1.0),)
     starts = strategy.starts(three, 0, 14)
     # the first ten are a 2-link chain's: the first elbow, windings (0, 1)
     assert [(s.joint, s.winding, s.free) for s in starts[:10]] == [

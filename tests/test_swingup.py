@@ -140,7 +140,7 @@ def test_numpy_stages_then_a_final_solve_on_the_plant(small_plans):
         assert stages[-1].stage == "final" and stages[-1].model == "plant"
         assert all(s.model == "numpy" for s in stages[:-1])
         assert len({s.start for s in stages if s.stage == "seed"}) == (
-            FAST.seed_starts * len(FAST.continuations))  # every start once per continuation
+            FAST.seed_starts * len(FAST.continuations_for(plan.problem)))  # once per continuation
         # the final solve starts from a complete path's optimum and stays at its cost (within
         # the solvers' optimality tolerances, 1e-4 relative at most)
         complete = [s.cost for s in stages[:-1]
