@@ -83,7 +83,8 @@ class Start:
     (a longer seed budget); ``free``: its path leaves a fixed duration free at first
     (``Strategy.duration_continuation``); ``at_limits``: its path solves at the chain's own
     effort limits from the seed on (no continuation in the limit); ``continuation``: the
-    effort limits' scales its path goes through (None: ``Strategy.continuations[0]``)."""
+    effort limits' scales its path goes through (None: the strategy's first,
+    ``Strategy.continuations_for``)."""
 
     index: int
     winding: int = 0

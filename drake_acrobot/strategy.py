@@ -8,8 +8,9 @@ strategy, every step of it data (:mod:`drake_acrobot.stages`):
 1. *search*: every :class:`Start` (the straight line and smooth perturbations of it, some
    turning the elbow a revolution out and back) runs the path
    ``Seed(11 knots, IPOPT) -> Refine(21) -> ... -> Refine(the problem's knots)`` once per
-   effort-limit continuation (``Strategy.continuations``: from no limit, from 2x and from 3x
-   the limits, each down to the chain's own), each solve on
+   effort-limit continuation (:meth:`Strategy.continuations_for`: for 2 links from no limit,
+   from 2x and from 3x the limits, each down to the chain's own; for more from no limit),
+   each solve on
    :mod:`drake_acrobot.transcription` warm-started from the last. Paths are independent
    tasks for an executor: a process pool by default, any ``concurrent.futures.Executor`` the
    caller passes (a Dask client's runs them on a cluster). If none completes, more starts run,
@@ -306,7 +307,7 @@ class Strategy:
     def search_path(self, problem, start: Start | None = None) -> tuple:
         """The declared stages of every start: ``path``, or the default chain: a Seed and a
         Refine per grid of :func:`knot_schedule`, at the first effort-limit scale of the
-        start's continuation (``continuations[0]`` unless the start has its own; the limits
+        start's continuation (the strategy's first unless the start has its own; the limits
         themselves for a start ``at_limits``), then a Refine on the problem's grid at each
         further scale (skipped for a chain without limits), then the Mesh (unless
         ``mesh_tolerance`` is None)."""
