@@ -243,16 +243,16 @@ class Strategy:
             if not all(isinstance(w, int) and not isinstance(w, bool) for w in value) or (
                     name == "windings" and not value):
                 raise ProblemError(f"Strategy.{name} must be integers, got {value!r}")
-        if self.continuations is not None and (not self.continuations or not all(
-                isinstance(path, tuple) and _valid_continuation(path)
-                for path in self.continuations)):
-            raise ProblemError("Strategy.continuations must be tuples of effort scales (None: "
-                               f"unlimited, else >= 1) each ending with 1.0, "
-                               f"got {self.continuations!r}")
-        if self.continuations is not None and (
-                len(set(self.continuations)) != len(self.continuations)):
-            raise ProblemError(f"Strategy.continuations must differ from one another, "
-                               f"got {self.continuations!r}")
+        if self.continuations is not None:
+            if not self.continuations or not all(
+                    isinstance(path, tuple) and _valid_continuation(path)
+                    for path in self.continuations):
+                raise ProblemError("Strategy.continuations must be tuples of effort scales "
+                                   "(None: unlimited, else >= 1) each ending with 1.0, "
+                                   f"got {self.continuations!r}")
+            if len(set(self.continuations)) != len(self.continuations):
+                raise ProblemError(f"Strategy.continuations must differ from one another, "
+                                   f"got {self.continuations!r}")
         if not isinstance(self.retry_at_limits, bool):
             raise ProblemError(f"Strategy.retry_at_limits must be True or False, "
                                f"got {self.retry_at_limits!r}")
@@ -330,11 +330,16 @@ class Strategy:
             stages.append(Refine(problem.knots, None, None, self.tolerance, 1.0))
         return tuple(stages)
 
+    def continues_in_limits(self, problem) -> bool:
+        """Whether the paths go through the effort-limit continuations: a chain with effort
+        limits and no declared ``path``."""
+        return problem.params.limited and self.path is None
+
     def with_continuations(self, problem, starts: Sequence[Start]) -> list[Start]:
         """Every start once per ``continuations`` entry (the first's as they are, the others'
         with their own), where those paths differ: a chain with effort limits and no declared
         ``path``; else the starts themselves."""
-        if self.path is not None or not problem.params.limited:
+        if not self.continues_in_limits(problem):
             return list(starts)
         return [s if k == 0 else replace(s, continuation=c)
                 for k, c in enumerate(self.continuations_for(problem)) for s in starts]
@@ -900,8 +905,8 @@ def search(problem, strategy: Strategy, refiner: str, pool: Executor,
 def _continues_in_limits(problem, strategy: Strategy) -> bool:
     """Whether the starts' paths solve their first stages at other than the chain's own
     effort limits (else a start ``at_limits`` would run the same path)."""
-    return (problem.params.limited and strategy.path is None
-            and any(c[0] != 1.0 for c in strategy.continuations_for(problem)))
+    return strategy.continues_in_limits(problem) and any(
+        c[0] != 1.0 for c in strategy.continuations_for(problem))
 
 
 def _promising(complete: list[Candidate], most: int) -> list[Candidate]:
