@@ -98,7 +98,7 @@ def test_swingup_of_drakes_own_acrobot(capsys, tmp_path):
     path = drake_acrobot_urdf_path()
     out = tmp_path / "drake"
     code, stdout, err = run(capsys, "swingup", "--urdf", path, "--torque-limit", 8,
-                            "--no-animation", "--out", out)
+                            "--quick", "--no-animation", "--out", out)
     assert code == 0, err
     assert "--torque-limit 8.0 overrides" in err  # the file has no effort limit; said so
     header, rows = read_csv(out / "trajectory.csv")

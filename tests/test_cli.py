@@ -135,7 +135,7 @@ def test_swingup_mesh_tolerance_none_keeps_uniform_knots_and_a_miss_warns(capsys
 def test_swingup_failure_writes_only_the_result(capsys, tmp_path):
     out = tmp_path / "weak"
     code, _, err = run(capsys, "swingup", "--knots", "11", "--torque-limit", "0.05",
-                       "--solver", "snopt", "--no-animation", "--out", str(out))
+                       "--solver", "snopt", "--quick", "--no-animation", "--out", str(out))
     assert code == 3
     assert "swing-up failed" in err.strip().splitlines()[-1]
     assert sorted(p.name for p in out.iterdir()) == [".drake-acrobot.json", "result.json"]

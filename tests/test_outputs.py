@@ -105,7 +105,7 @@ def test_a_failed_solve_leaves_the_earlier_output_byte_identical(capsys, tmp_pat
     assert run(capsys, *SIMULATE, "--out", out)[0] == 0
     before = snapshot(out)
     code, _, err = run(capsys, "swingup", "--knots", "11", "--torque-limit", "0.05",
-                       "--solver", "snopt", "--no-animation", "--out", out)
+                       "--solver", "snopt", "--quick", "--no-animation", "--out", out)
     assert code == 3
     assert snapshot(out) == before
     failed = tmp_path / "prev.failed" / "result.json"
