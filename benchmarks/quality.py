@@ -26,7 +26,7 @@ lengths 0.5-1.5 m, torque limits 6-15 N*m, their default duration and knots), an
 own acrobot with its URDF read back and an 8 N*m elbow, the DFKI acrobot, the 4- and 5-link
 point-mass chains).
 
-    python benchmarks/quality.py --random 20          # about 40 minutes on 2 cores
+    python benchmarks/quality.py --random 20 --only random   # about 100 minutes on 2 cores
     python benchmarks/quality.py --random 20 --only random --rows 9 12   # two of them
     python benchmarks/quality.py --only default --links 3
     python benchmarks/quality.py --only chains --chains drake_acrobot dfki_acrobot chain_4link
