@@ -335,6 +335,14 @@ class Strategy:
         limits and no declared ``path``."""
         return problem.params.limited and self.path is None
 
+    def retries_at_limits(self, problem) -> bool:
+        """Whether the retry round also solves every start at the chain's own limits from the
+        seed on: ``retry_at_limits``, and the paths go through the continuations and begin at
+        other than the chain's own limits (else a start ``at_limits`` would run the same
+        path)."""
+        return self.retry_at_limits and self.continues_in_limits(problem) and any(
+            c[0] != 1.0 for c in self.continuations_for(problem))
+
     def with_continuations(self, problem, starts: Sequence[Start]) -> list[Start]:
         """Every start once per ``continuations`` entry (the first's as they are, the others'
         with their own), where those paths differ: a chain with effort limits and no declared
@@ -851,7 +859,7 @@ def search(problem, strategy: Strategy, refiner: str, pool: Executor,
             RETRY_SEED_FACTOR * strategy.seed_iterations_for(problem)))
         capped = [s for s in paths if _seed_capped(reports, s.label)]
         new = retry.starts(problem, strategy.starts_for(problem), strategy.retry_starts)
-        at_limits = strategy.retry_at_limits and _continues_in_limits(problem, strategy)
+        at_limits = strategy.retries_at_limits(problem)
         more = [replace(s, retry=True) for s in capped + new]
         if at_limits:
             more += [replace(s, retry=True, at_limits=True) for s in starts + new]
@@ -900,13 +908,6 @@ def search(problem, strategy: Strategy, refiner: str, pool: Executor,
         if best.cost < base.cost * (1 - HOP_GAIN) and strategy.warps:
             retime([best])  # a new basin: its retimings, once
     return SearchResult(tuple(reports), tuple(ranked))
-
-
-def _continues_in_limits(problem, strategy: Strategy) -> bool:
-    """Whether the starts' paths solve their first stages at other than the chain's own
-    effort limits (else a start ``at_limits`` would run the same path)."""
-    return strategy.continues_in_limits(problem) and any(
-        c[0] != 1.0 for c in strategy.continuations_for(problem))
 
 
 def _promising(complete: list[Candidate], most: int) -> list[Candidate]:
