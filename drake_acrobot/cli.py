@@ -279,8 +279,10 @@ def cmd_swingup(args) -> int:
     problem = problem_from_args(args, params)
     solver = resolve_solver(args.solver)
     base = QUICK if args.quick else Strategy()
+    if args.starts is not None and args.starts < 1:
+        raise AcrobotError(f"--starts must be an integer >= 1, got {args.starts}")
     strategy = replace(base, mesh_tolerance=args.mesh_tolerance, workers=args.workers,
-                       hops=args.hops)
+                       hops=args.hops, seed_starts=args.starts or base.seed_starts)
     extra_time, upright_tolerance = _tracking_options(args)
     folder = OutputFolder(args.out, force=args.force)
     progress(f"planning the {params.n_links}-link swing-up: {problem.knots} knots, "
@@ -428,6 +430,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quick", action="store_true",
                    help="fewer starts and no local search: a good plan sooner, not the best "
                         "one (2-link default: about 2.7 s instead of 6 s)")
+    p.add_argument("--starts", type=int,
+                   help="a deeper search: this many starts on the first elbow (the straight line "
+                        "and its perturbations, every other one turning the elbow a revolution), "
+                        "each from every effort-limit continuation (default 6 for 2 links, 10 "
+                        "for more)")
     p.add_argument("--hops", type=int, default=0,
                    help="a deeper search: after local search, shake the cheapest optimum "
                         "this many times and re-solve, following any cheaper landing "

@@ -158,6 +158,7 @@ def test_swingup_failure_writes_only_the_result(capsys, tmp_path):
         (["--mesh-tolerance", "tight"], "--mesh-tolerance must be a number or 'none'"),
         (["--workers", "0"], "workers must be None or an integer from 1 to 64"),
         (["--hops", "-1"], "hops must be an integer >= 0"),
+        (["--starts", "0"], "--starts must be an integer >= 1, got 0"),
     ],
 )
 def test_swingup_bad_arguments_fail_before_solving(capsys, tmp_path, argv, words):
@@ -165,6 +166,26 @@ def test_swingup_bad_arguments_fail_before_solving(capsys, tmp_path, argv, words
     assert code == 2
     assert words in err and len(err.strip().splitlines()) == 1, err
     assert not list(tmp_path.iterdir())
+
+
+@pytest.mark.parametrize("argv, starts, hops", [([], None, 0), (["--quick"], 6, 0),
+                                              (["--starts", "20", "--hops", "4"], 20, 4),
+                                              (["--quick", "--starts", "3"], 3, 0)])
+def test_swingup_search_options_reach_the_strategy(monkeypatch, capsys, tmp_path, argv, starts,
+                                                   hops):
+    import drake_acrobot.pipeline as pipeline
+    from drake_acrobot.errors import AcrobotError
+
+    seen = {}
+
+    def scripted(problem, *, strategy, **kwargs):
+        seen["strategy"] = strategy
+        raise AcrobotError("scripted stop")
+
+    monkeypatch.setattr(pipeline, "run_swingup", scripted)
+    code, _, err = run(capsys, "swingup", *argv, "--out", str(tmp_path / "x"))
+    assert code == 2 and "scripted stop" in err
+    assert seen["strategy"].seed_starts == starts and seen["strategy"].hops == hops
 
 
 @pytest.mark.parametrize("n", ["2", "3"])
