@@ -1,0 +1,142 @@
+"""Energy-pumping rollout seeds: do they reach cheaper optima than the default's starts?
+
+Each seed is a rollout of the chain under a pumping law (every actuated joint i tracks
+``alpha_i atan(c v_1)`` by PD, within its torque limit; Spong's collocated pumping, from
+hanging with a 0.3 rad/s nudge of the first link), blended into the upright over the last
+``1 - f`` of the duration (smoothstep in q), optionally plus one elbow's revolution out and
+back (``2 pi w sin(pi t/T)``, as a start's winding). Its knots then go through the default
+strategy's own path of a start (the seed on 11 knots at the path's first effort-limit scale,
+IPOPT with the seed's cap and tolerance, then the refinements and continuations) and the
+ranking mesh, so that its cost compares with the optima the default search ranks. The default
+plan of the same problem runs first, in the same run (its ranked optima's cheapest and its
+plan's effort).
+
+    python benchmarks/pumping_seeds.py --links 3                 # 48 seeds, about 3 minutes
+    python benchmarks/pumping_seeds.py --links 3 --windings      # 240 seeds, about 12 minutes
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import time
+from concurrent.futures import ProcessPoolExecutor
+
+import numpy as np
+
+from drake_acrobot import default_params
+from drake_acrobot.dynamics import ChainDynamics
+from drake_acrobot.stages import Refine
+from drake_acrobot.strategy import DEFAULT_STRATEGY, run_path
+from drake_acrobot.swingup import SwingUpProblem, plan_swingup
+
+NUDGE = 0.3  # rad/s of the first link at t = 0: the pumping law is zero at rest
+STEPS = 800  # RK4 steps of a rollout
+UNLIMITED = 10.0  # N*m: the torque a rollout may use where the chain has no limit
+
+
+def rollout(problem, alpha, c: float):
+    """(t (S,), x (S, 2n), u (S, n_u)) of the pumping law over the nominal duration."""
+    p = problem.params
+    dyn = ChainDynamics(p)
+    n = p.n_links
+    limits = p.torque_limit or (None,) * p.n_inputs
+    u_max = np.array([UNLIMITED if lim is None else lim for lim in limits])
+    joints = [int(np.flatnonzero(dyn.B[:, k])[0]) for k in range(p.n_inputs)]
+    kp = 4.0 * u_max.max()
+    kd = kp / 4.0
+
+    def law(x):
+        target = np.array(alpha) * np.arctan(c * x[n])
+        return np.clip(kp * (target - x[joints]) - kd * x[[n + j for j in joints]], -u_max, u_max)
+
+    T = problem.nominal_duration
+    dt = T / STEPS
+    x = np.array(problem.x_start, dtype=float)
+    x[n] += NUDGE
+    xs, us = [x.copy()], [law(x)]
+    for _ in range(STEPS):
+        u = law(x)
+        k1 = dyn.dynamics(x, u)
+        k2 = dyn.dynamics(x + dt / 2 * k1, u)
+        k3 = dyn.dynamics(x + dt / 2 * k2, u)
+        k4 = dyn.dynamics(x + dt * k3, u)
+        x = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        xs.append(x.copy())
+        us.append(law(x))
+    return np.linspace(0.0, T, STEPS + 1), np.array(xs), np.array(us)
+
+
+def seed_samples(problem, alpha, c: float, f: float, winding: tuple[int, int], knots: int):
+    """The rollout on ``knots`` knots, blended into the goal after ``f T``, plus ``winding``
+    (joint, revolutions): (t, x, u) as a stage's samples."""
+    n = problem.params.n_links
+    tr, xr, ur = rollout(problem, alpha, c)
+    t = np.linspace(0.0, tr[-1], knots)
+    q = np.array([np.interp(t, tr, xr[:, i]) for i in range(n)]).T
+    u = np.array([np.interp(t, tr, ur[:, k]) for k in range(ur.shape[1])]).T
+    s = np.clip((t / t[-1] - f) / (1.0 - f), 0.0, 1.0)
+    w = (s * s * (3.0 - 2.0 * s))[:, None]
+    q = (1.0 - w) * q + w * problem.x_goal[:n]
+    joint, turns = winding
+    if turns:
+        q[:, joint] += 2 * np.pi * turns * np.sin(np.pi * t / t[-1])
+    v = np.gradient(q, t, axis=0)
+    return t, np.hstack([q, v]), (1.0 - w) * u
+
+
+def run_seed(problem, alpha, c, f, winding):
+    """The default path and ranking mesh from one pumping seed: (uniform cost, ranked cost or
+    None, status)."""
+    strategy = DEFAULT_STRATEGY
+    path = strategy.search_path(problem)
+    first = path[0]
+    seed = Refine(first.knots, "ipopt", strategy.seed_iterations_for(problem), first.tolerance,
+                  first.effort_scale, first.free_duration)
+    samples = seed_samples(problem, alpha, c, f, winding, first.knots)
+    reports = run_path(problem, (samples, None, "pumping"),
+                       (seed, *path[1:], *strategy.rank_path()), strategy, "ipopt")
+    uniform = [r for r in reports if r.stage == "refine"]
+    done = reports[-1].success and reports[-1].knots == problem.knots
+    return (uniform[-1].cost if uniform and uniform[-1].success else None,
+            reports[-1].cost if done else None, reports[-1].status)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--links", type=int, default=3)
+    parser.add_argument("--windings", action="store_true",
+                        help="also every elbow +-1 revolution out and back")
+    args = parser.parse_args()
+    problem = SwingUpProblem(default_params(args.links))
+    begin = time.perf_counter()
+    plan = plan_swingup(problem)
+    ranked = min(o["cost"] for o in plan.optima) if plan.optima else float("nan")
+    print(f"default: effort {plan.effort:.3f}, cheapest ranked optimum {ranked:.3f}, "
+          f"{time.perf_counter() - begin:.1f} s", flush=True)
+    n_u = problem.params.n_inputs
+    alphas = [tuple(m * s for s in signs) for m in (0.5, 1.0, 1.5)
+              for signs in itertools.product((1, -1), repeat=n_u)]
+    windings = [(0, 0)]
+    if args.windings:
+        windings += [(j, w) for j in range(1, args.links) for w in (1, -1)]
+    jobs = [(a, c, f, w) for a in alphas for f in (0.5, 0.75) for c in (1.0, 5.0)
+            for w in windings]
+    begin = time.perf_counter()
+    with ProcessPoolExecutor(2) as pool:
+        results = list(pool.map(run_seed, *zip(*[(problem, *j) for j in jobs], strict=True)))
+    rows = sorted(zip(jobs, results, strict=True),
+                  key=lambda r: (r[1][1] is None, r[1][1] or 0.0))
+    print("alpha          c    f  winding | uniform   ranked  status")
+    for (a, c, f, w), (uni, cost, status) in rows:
+        print(f"{str(a):14s} {c:3g} {f:4g}  {str(w):7s} | "
+              f"{uni if uni is None else f'{uni:8.3f}'} "
+              f"{cost if cost is None else f'{cost:8.3f}'}  {status}")
+    done = [r for r in rows if r[1][1] is not None]
+    best = done[0][1][1] if done else float("nan")
+    print(f"# {len(done)}/{len(jobs)} seeds complete in {time.perf_counter() - begin:.1f} s; "
+          f"cheapest ranked {best:.3f} against the default search's {ranked:.3f}")
+
+
+if __name__ == "__main__":
+    main()
