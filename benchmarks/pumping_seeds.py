@@ -26,6 +26,7 @@ import numpy as np
 
 from drake_acrobot import default_params
 from drake_acrobot.dynamics import ChainDynamics
+from drake_acrobot.simulate import integrate_rk4
 from drake_acrobot.stages import Refine
 from drake_acrobot.strategy import DEFAULT_STRATEGY, run_path
 from drake_acrobot.swingup import SwingUpProblem, plan_swingup
@@ -50,21 +51,11 @@ def rollout(problem, alpha, c: float):
         target = np.array(alpha) * np.arctan(c * x[n])
         return np.clip(kp * (target - x[joints]) - kd * x[[n + j for j in joints]], -u_max, u_max)
 
-    T = problem.nominal_duration
-    dt = T / STEPS
-    x = np.array(problem.x_start, dtype=float)
-    x[n] += NUDGE
-    xs, us = [x.copy()], [law(x)]
-    for _ in range(STEPS):
-        u = law(x)
-        k1 = dyn.dynamics(x, u)
-        k2 = dyn.dynamics(x + dt / 2 * k1, u)
-        k3 = dyn.dynamics(x + dt / 2 * k2, u)
-        k4 = dyn.dynamics(x + dt * k3, u)
-        x = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-        xs.append(x.copy())
-        us.append(law(x))
-    return np.linspace(0.0, T, STEPS + 1), np.array(xs), np.array(us)
+    t = np.linspace(0.0, problem.nominal_duration, STEPS + 1)
+    x0 = np.array(problem.x_start, dtype=float)
+    x0[n] += NUDGE
+    x = integrate_rk4(lambda _, xi: dyn.dynamics(xi, law(xi)), x0, t)
+    return t, x, np.array([law(xi) for xi in x])
 
 
 def seed_samples(problem, alpha, c: float, f: float, winding: tuple[int, int], knots: int):
