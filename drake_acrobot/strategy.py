@@ -23,7 +23,8 @@ strategy, every step of it data (:mod:`drake_acrobot.stages`):
    a retimed optimum often falls into a cheaper basin that no start reaches. Optionally
    (``Strategy.hops``, off by default) basin hopping follows: the cheapest optimum is shaken
    (:class:`Hop`) and re-solved, a batch at a time, and whenever a hop lands cheaper it
-   becomes the one shaken (and is retimed once).
+   becomes the one shaken (and is retimed once). With a time budget (``Strategy.budget_s``,
+   off by default), rounds of new starts and hops go on until it is spent.
 3. *polish*: the cheapest few optima have their knots moved until each segment obeys the
    dynamics (:class:`Mesh`), which also makes their costs comparable (a uniform grid
    under-resolves the fast elbow flips and so under-reports some optima's cost); the cheapest
@@ -145,6 +146,13 @@ class Strategy:
             rad; 0: none (the default: measured, 3 links, from an optimum of 104: 80 hops
             took 135-173 s and ended at 54.0, 68.6 and 68.9; from one of 56.4, 36 hops found
             nothing cheaper; docs/benchmarks.md).
+        budget_s, budget_starts: a time budget (s, from the start of the search; None: none,
+            the default): after local search and any hops, while less than ``budget_s`` has
+            passed, rounds of ``budget_starts`` new starts (:meth:`budget_starts_at`, each from
+            every effort-limit continuation, ranked alike; a new cheapest is retimed) and
+            ``hop_batch`` hops from the cheapest optimum. The round under way and the polish
+            still run after the budget is spent, and which optimum the plan ends in depends
+            on how many rounds fit in it: on the machine and its load.
         continuations: for a chain with effort limits, every start's path runs once per
             entry (None: :meth:`continuations_for`): the effort limits' scales that path goes
             through (None: no limit), the grids solved at the first, then the problem's grid
@@ -196,6 +204,8 @@ class Strategy:
     hops: int = 0
     hop_sigmas: tuple[float, ...] = (0.3, 0.6)
     hop_batch: int = 2
+    budget_s: float | None = None
+    budget_starts: int = 2
     mesh_tolerance: float | None = DEFAULT_MESH_TOLERANCE
     mesh_rounds: int = 8
     rank_mesh_rounds: int = 2
@@ -208,7 +218,7 @@ class Strategy:
     def __post_init__(self) -> None:
         counts = {"seed_knots": 3, "seed_starts": 1, "refine_max_iterations": 1, "hop_batch": 1,
                   "max_iterations": 1, "mesh_rounds": 1, "rank_mesh_rounds": 1,
-                  "rank_candidates": 1, "polish_candidates": 1}
+                  "rank_candidates": 1, "polish_candidates": 1, "budget_starts": 1}
         for name, least in counts.items():
             value = getattr(self, name)
             if name == "seed_starts" and value is None:
@@ -225,6 +235,11 @@ class Strategy:
                 and math.isfinite(self.mesh_tolerance) and self.mesh_tolerance > 0):
             raise ProblemError(f"Strategy.mesh_tolerance must be None or finite and > 0, "
                                f"got {self.mesh_tolerance!r}")
+        if self.budget_s is not None and not (
+                isinstance(self.budget_s, int | float) and not isinstance(self.budget_s, bool)
+                and math.isfinite(self.budget_s) and self.budget_s > 0):
+            raise ProblemError(f"Strategy.budget_s must be None or finite and > 0 (s), "
+                               f"got {self.budget_s!r}")
         if not self.hop_sigmas or not all(
                 isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
                 and v > 0 for v in self.hop_sigmas):
@@ -399,6 +414,22 @@ class Strategy:
             out.append(Start(j, winding, duration, free=free, joint=joint))
         return out
 
+    def budget_starts_at(self, problem, first: int, count: int) -> list[Start]:
+        """The time budget's starts ``first .. first + count - 1``: as :meth:`starts` (the
+        same perturbations, durations and duration continuations), but with more than two
+        links turning every elbow in turn, the first by ``windings``, the others by
+        ``elbow_windings`` (measured, 3 links: every cheap optimum turns the last elbow)."""
+        out = self.starts(problem, first, count)
+        elbows = problem.params.n_links - 1
+        if elbows <= 1:
+            return out
+        for k, s in enumerate(out):
+            joint = 1 + s.index % elbows
+            windings = self.windings if joint == 1 else self.elbow_windings or (0,)
+            out[k] = replace(s, joint=joint,
+                             winding=windings[(s.index // elbows) % len(windings)])
+        return out
+
     def describe(self, problem) -> str:
         """The strategy as the data it is, for the log."""
         def names(stages):
@@ -413,8 +444,15 @@ class Strategy:
                 f"round(s) x {self.local_optima} optima x {len(self.warps)} retimings x "
                 f"[{names(self.local_path(problem))}], ranked alike; "
                 f"{f'{self.hops} hops from the cheapest, ranked alike; ' if self.hops else ''}"
+                f"{self._describe_budget()}"
                 f"the cheapest -> "
                 f"[{names(self.polish_path())}]")
+
+    def _describe_budget(self) -> str:
+        if self.budget_s is None:
+            return ""
+        return (f"while under {self.budget_s:g} s, rounds of {self.budget_starts} new starts "
+                f"and {self.hop_batch} hops from the cheapest, ranked alike; ")
 
     def local_path(self, problem) -> tuple:
         """The stages of a retimed optimum: a Refine on the problem's grid."""
@@ -828,6 +866,7 @@ def search(problem, strategy: Strategy, refiner: str, pool: Executor,
     mesh of the promising ones, then local search (ranked alike); returns every report and
     every ranked optimum (its cost: after the ranking mesh, so that optima compare by what
     their knots are worth)."""
+    begin = _now()
     reports: list[StageReport] = []
     ranked: list[Candidate] = []
 
@@ -894,20 +933,58 @@ def search(problem, strategy: Strategy, refiner: str, pool: Executor,
         retime(origins)
         if distinct(ranked)[0].cost >= best_before * (1 - LOCAL_GAIN):
             break  # nothing much cheaper: the search has settled
-    for first in range(0, strategy.hops if ranked else 0, strategy.hop_batch):
+    def hop(first: int, last: int, of: str) -> None:
+        """Hops ``first .. last - 1`` from the cheapest optimum; a cheaper landing is retimed."""
         base = distinct(ranked)[0]
         batch = [Hop(base.label, i, strategy.hop_sigmas[(i // strategy.hop_batch)
                                                         % len(strategy.hop_sigmas)])
-                 for i in range(first, min(first + strategy.hop_batch, strategy.hops))]
+                 for i in range(first, last)]
         if say is not None:
-            say(f"basin hopping: hops {first + 1}-{first + len(batch)} of {strategy.hops} "
-                f"from {base.label} ({base.cost:.4g})")
+            say(f"basin hopping: hops {first + 1}-{last} {of} from {base.label} "
+                f"({base.cost:.4g})")
         run([(problem, (base.uniform_samples, h, None), local, strategy, refiner, None)
              for h in batch], [h.label for h in batch])
         best = distinct(ranked)[0]
         if best.cost < base.cost * (1 - HOP_GAIN) and strategy.warps:
             retime([best])  # a new basin: its retimings, once
+
+    for first in range(0, strategy.hops if ranked else 0, strategy.hop_batch):
+        hop(first, min(first + strategy.hop_batch, strategy.hops), f"of {strategy.hops}")
+    if strategy.budget_s is not None:
+        _budget_rounds(problem, strategy, refiner, begin, run, retime, hop, lambda: ranked, say)
     return SearchResult(tuple(reports), tuple(ranked))
+
+
+def _now() -> float:
+    """The clock of the time budget, s (a function, so that tests can script it)."""
+    return time.monotonic()
+
+
+def _budget_rounds(problem, strategy: Strategy, refiner: str, begin: float, run, retime, hop,
+                   ranked, say) -> None:
+    """Rounds of ``budget_starts`` new starts (:meth:`Strategy.budget_starts_at`, every
+    effort-limit continuation of each) and ``hop_batch`` hops from the cheapest optimum, while
+    less than ``budget_s`` has passed since ``begin``; a round's new cheapest is retimed."""
+    first = strategy.starts_for(problem) + strategy.retry_starts
+    hops = strategy.hops
+    round_ = 0
+    while (elapsed := _now() - begin) < strategy.budget_s:
+        round_ += 1
+        new = strategy.budget_starts_at(problem, first, strategy.budget_starts)
+        paths = strategy.with_continuations(problem, new)
+        before = distinct(ranked())[0].cost if ranked() else math.inf
+        if say is not None:
+            say(f"time budget: round {round_} at {elapsed:.0f} of {strategy.budget_s:g} s: "
+                f"starts {first + 1}-{first + len(new)} ({len(paths)} paths)")
+        run([(problem, s, strategy.search_path(problem, s), strategy, refiner, None)
+              for s in paths], [s.label for s in paths])
+        first += len(new)
+        if not ranked():
+            continue
+        if distinct(ranked())[0].cost < before * (1 - HOP_GAIN) and strategy.warps:
+            retime([distinct(ranked())[0]])
+        hop(hops, hops + strategy.hop_batch, "(time budget)")
+        hops += strategy.hop_batch
 
 
 def _promising(complete: list[Candidate], most: int) -> list[Candidate]:

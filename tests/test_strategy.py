@@ -343,6 +343,9 @@ def test_quick_is_a_smaller_strategy():
     (dict(hops=-1), "hops"), (dict(hop_batch=0), "hop_batch"), (dict(hop_sigmas=()), "hop_sigmas"),
     (dict(hop_sigmas=(0.3, -1.0)), "hop_sigmas"),
     (dict(path=(Refine(21),)), "a Seed followed by"), (dict(local_rounds=-1), "local_rounds"),
+    (dict(budget_s=0.0), "budget_s"), (dict(budget_s=-5), "budget_s"),
+    (dict(budget_s=float("inf")), "budget_s"), (dict(budget_s=True), "budget_s"),
+    (dict(budget_s="60"), "budget_s"), (dict(budget_starts=0), "budget_starts"),
 ])
 def test_bad_strategies(kwargs, words):
     with pytest.raises(ProblemError, match=words):
@@ -449,6 +452,67 @@ def test_basin_hopping_shakes_the_cheapest_and_follows_a_cheaper_landing(monkeyp
     plan_swingup(PROBLEM, solver="snopt", strategy=Strategy(seed_starts=2, local_rounds=0,
                                                             **SCRIPTED))
     assert not any("hop" in label for label in script.labels())
+
+
+def scripted_clock(monkeypatch, *readings):
+    """The time budget's clock reads ``readings`` in turn (the search's start first), then
+    the last one for ever."""
+    calls = []
+
+    def now():
+        calls.append(None)
+        return readings[min(len(calls), len(readings)) - 1]
+
+    monkeypatch.setattr(strategy_module, "_now", now)
+
+
+def test_a_time_budget_runs_rounds_of_new_starts_and_hops_until_it_is_spent(monkeypatch):
+    def rule(label, stage, knots, limited):
+        if label == "start 4":
+            return 60.0  # the first budget round's second start: a cheaper basin
+        if "hop" in label or "warped" in label:
+            return 90.0
+        return by_start({1: full_path(70.0), 2: full_path(80.0), 3: full_path(95.0)})(
+            label, stage, knots, limited)
+
+    budget = Strategy(seed_starts=2, retry_starts=0, local_rounds=0, budget_s=100.0,
+                      budget_starts=2, hop_batch=1, warps=((0.3, 1),), **SCRIPTED)
+    scripted_clock(monkeypatch, 0.0, 10.0, 50.0, 150.0)  # two rounds begin under 100 s
+    script = Script(monkeypatch, rule)
+    plan = plan_swingup(PROBLEM, solver="snopt", strategy=budget)
+    assert script.labels("seed") == [f"start {j}" for j in range(1, 7)]  # 2, then 2 + 2
+    assert [c[0] for c in script.calls if c[1] == "refine" and len(c[0].split()) > 2] == [
+        "start 4 warped +0.3 x 1",  # the round's new cheapest, retimed
+        "start 4 hop 0", "start 4 hop 1"]  # a hop per round from the cheapest
+    assert plan.cost == 60.0 and plan.optima[0]["found_by"] == "start 4"
+    # a budget spent by the search itself runs no round; no budget, no round
+    for strategy, readings in ((budget, (0.0, 100.0)), (replace(budget, budget_s=None), (0.0,))):
+        scripted_clock(monkeypatch, *readings)
+        script = Script(monkeypatch, rule)
+        plan = plan_swingup(PROBLEM, solver="snopt", strategy=strategy)
+        assert script.labels("seed") == ["start 1", "start 2"] and plan.cost == 70.0
+
+
+def test_a_time_budget_goes_on_starting_where_no_start_completed(monkeypatch):
+    table = {3: full_path(75.0)}  # only the budget's first start completes
+    scripted_clock(monkeypatch, 0.0, 1.0, 99.0)
+    script = Script(monkeypatch, by_start(table))
+    plan = plan_swingup(PROBLEM, solver="snopt", strategy=Strategy(
+        seed_starts=2, retry_starts=0, local_rounds=0, budget_s=5.0, budget_starts=1,
+        hop_batch=1, **SCRIPTED))
+    assert script.labels("seed") == ["start 1", "start 2", "start 3"]
+    assert plan.success and plan.cost == 75.0 and plan.optima[0]["found_by"] == "start 3"
+
+
+def test_the_time_budget_starts_turn_every_elbow():
+    strategy = Strategy()
+    # two links: the first elbow's starts, as the first round's
+    assert strategy.budget_starts_at(PROBLEM, 16, 4) == strategy.starts(PROBLEM, 16, 4)
+    three = SwingUpProblem(default_params(3), knots=41)
+    starts = strategy.budget_starts_at(three, 24, 4)
+    assert [(s.index, s.joint, s.winding) for s in starts] == [
+        (24, 1, 0), (25, 2, 1), (26, 1, 1), (27, 2, -1)]
+    assert [s.free for s in starts] == [s.free for s in strategy.starts(three, 24, 4)]
 
 
 def test_a_hop_shakes_the_angles_smoothly_and_keeps_the_ends():
