@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import signal
 import sys
 from collections.abc import Sequence
@@ -281,8 +282,11 @@ def cmd_swingup(args) -> int:
     base = QUICK if args.quick else Strategy()
     if args.starts is not None and args.starts < 1:
         raise AcrobotError(f"--starts must be an integer >= 1, got {args.starts}")
+    if args.budget is not None and not (math.isfinite(args.budget) and args.budget > 0):
+        raise AcrobotError(f"--budget must be a number of seconds > 0, got {args.budget:g}")
     strategy = replace(base, mesh_tolerance=args.mesh_tolerance, workers=args.workers,
-                       hops=args.hops, seed_starts=args.starts or base.seed_starts)
+                       hops=args.hops, seed_starts=args.starts or base.seed_starts,
+                       budget_s=args.budget)
     extra_time, upright_tolerance = _tracking_options(args)
     folder = OutputFolder(args.out, force=args.force)
     progress(f"planning the {params.n_links}-link swing-up: {problem.knots} knots, "
@@ -439,6 +443,11 @@ def build_parser() -> argparse.ArgumentParser:
                    help="a deeper search: after local search, shake the cheapest optimum "
                         "this many times and re-solve, following any cheaper landing "
                         "(basin hopping; 3 links: about 2 s per hop on 2 cores; default 0)")
+    p.add_argument("--budget", type=float, metavar="SECONDS",
+                   help="a deeper search for about this long: after the search, rounds of new "
+                        "starts and hops until SECONDS have passed since it began (the round "
+                        "under way and the polish still finish; the plan then depends on how "
+                        "many rounds fit: on the machine and its load; default: none)")
     p.add_argument("--no-animation", action="store_true",
                    help="skip animation.gif/.mp4 and meshcat.html")
     p.add_argument("--track", action="store_true",
