@@ -1,0 +1,81 @@
+"""Time budget: the default plan against the same search given a time budget.
+
+For each problem, in one run: ``plan_swingup`` with the default strategy (budget 0) and with
+``Strategy(budget_s=S)`` for every ``--budgets`` S: rounds of new starts and hops from the
+cheapest after the default search, until S seconds have passed. Each plan's accurate cost
+(re-solved on a grid 8 times finer, every segment within 1e-3: ``quality.accurate_cost``),
+its wall time, the rounds it ran and the start that found it. The ratio is against the
+cheapest of: ``--best`` (a best-known accurate cost from docs/benchmarks.md), the stored
+best-known knots (``benchmarks/reference/``, re-solved alike) and the runs' own accurate
+costs.
+
+    python benchmarks/budget.py --problem 3-link --budgets 240
+    python benchmarks/budget.py --problem random 9 --budgets 60 --best 183.452
+    python benchmarks/budget.py --problem chain chain_4link --budgets 480 --best 68.696
+
+Which plan a budget ends in depends on how many rounds fit in it: on the machine and its
+load (these figures are one run each on the shared 2-core machine).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import time
+from dataclasses import replace
+
+from quality import ACCURATE, accurate_cost, chain_problem, problems, stored_cost
+
+from drake_acrobot.strategy import DEFAULT_STRATEGY
+from drake_acrobot.swingup import plan_swingup
+
+
+def problem_named(kind: str, which: str | None, seed: int):
+    """(name, problem): ``2-link`` / ``3-link`` (4 s), ``random K`` (quality.py's random
+    acrobot K, its seed ``seed``), ``chain NAME``."""
+    if kind in ("2-link", "3-link"):
+        return problems(int(kind[0]), 0, seed)[0]
+    if kind == "random":
+        return problems(2, int(which), seed)[3 + int(which) - 1]
+    if kind == "chain":
+        return f"chain {which}", chain_problem(which)
+    raise SystemExit(f"budget.py: error: unknown problem {kind!r}")
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--problem", nargs="+", default=["3-link"],
+                        help="2-link | 3-link | random K | chain NAME")
+    parser.add_argument("--budgets", type=float, nargs="+", default=[240.0],
+                        help="time budgets, s (the default plan, budget 0, runs first)")
+    parser.add_argument("--best", type=float, help="a best-known accurate cost to compare with")
+    parser.add_argument("--seed", type=int, default=7, help="quality.py's random acrobots")
+    args = parser.parse_args(argv)
+    name, problem = problem_named(args.problem[0], (args.problem[1:] or [None])[0], args.seed)
+    print(f"# {name}: {problem.knots} knots, T = {problem.duration} s")
+    print(f"{'budget s':>8} | {'effort':>8} {'acc':>8} {'acc err':>7} {'wall s':>6} "
+          f"{'rounds':>6} | found by")
+    rows = []
+    for budget in [0.0, *args.budgets]:
+        strategy = replace(DEFAULT_STRATEGY, budget_s=budget or None)
+        lines: list[str] = []
+        begin = time.perf_counter()
+        plan = plan_swingup(problem, strategy=strategy, progress=lines.append)
+        wall = time.perf_counter() - begin
+        rounds = sum(line.startswith("time budget: round") for line in lines)
+        acc, err = accurate_cost(problem, plan) if plan.success else (math.nan, math.nan)
+        found = next((o["found_by"] for o in plan.optima if o["chosen"]), plan.status[:60])
+        rows.append((budget, acc if err <= ACCURATE else math.nan))
+        print(f"{budget:>8g} | {plan.effort:>8.3f} {acc:>8.3f} {err:>7.1e} {wall:>6.1f} "
+              f"{rounds:>6} | {found}", flush=True)
+    known = [c for c in (args.best, stored_cost(problem, name), *(c for _, c in rows))
+             if c is not None and math.isfinite(c)]
+    if known:
+        best = min(known)
+        print(f"# best known {best:.3f}: " + ", ".join(
+            f"budget {b:g} s ratio {c / best:.3f}" for b, c in rows))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
