@@ -1,6 +1,6 @@
 """Time budget: the default plan against the same search given a time budget.
 
-For each problem, in one run: ``plan_swingup`` with the default strategy (budget 0) and with
+For one problem, in one run: ``plan_swingup`` with the default strategy (budget 0) and with
 ``Strategy(budget_s=S)`` for every ``--budgets`` S: rounds of new starts and hops from the
 cheapest after the default search, until S seconds have passed. Each plan's accurate cost
 (re-solved on a grid 8 times finer, every segment within 1e-3: ``quality.accurate_cost``),

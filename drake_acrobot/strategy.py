@@ -951,7 +951,7 @@ def search(problem, strategy: Strategy, refiner: str, pool: Executor,
     for first in range(0, strategy.hops if ranked else 0, strategy.hop_batch):
         hop(first, min(first + strategy.hop_batch, strategy.hops), f"of {strategy.hops}")
     if strategy.budget_s is not None:
-        _budget_rounds(problem, strategy, refiner, begin, run, retime, hop, lambda: ranked, say)
+        _budget_rounds(problem, strategy, refiner, begin, run, retime, hop, ranked, say)
     return SearchResult(tuple(reports), tuple(ranked))
 
 
@@ -964,7 +964,8 @@ def _budget_rounds(problem, strategy: Strategy, refiner: str, begin: float, run,
                    ranked, say) -> None:
     """Rounds of ``budget_starts`` new starts (:meth:`Strategy.budget_starts_at`, every
     effort-limit continuation of each) and ``hop_batch`` hops from the cheapest optimum, while
-    less than ``budget_s`` has passed since ``begin``; a round's new cheapest is retimed."""
+    less than ``budget_s`` has passed since ``begin``; a round's new cheapest is retimed.
+    ``ranked``: the search's ranked optima, which ``run`` extends."""
     first = strategy.starts_for(problem) + strategy.retry_starts
     hops = strategy.hops
     round_ = 0
@@ -972,17 +973,17 @@ def _budget_rounds(problem, strategy: Strategy, refiner: str, begin: float, run,
         round_ += 1
         new = strategy.budget_starts_at(problem, first, strategy.budget_starts)
         paths = strategy.with_continuations(problem, new)
-        before = distinct(ranked())[0].cost if ranked() else math.inf
+        before = distinct(ranked)[0].cost if ranked else math.inf
         if say is not None:
             say(f"time budget: round {round_} at {elapsed:.0f} of {strategy.budget_s:g} s: "
                 f"starts {first + 1}-{first + len(new)} ({len(paths)} paths)")
         run([(problem, s, strategy.search_path(problem, s), strategy, refiner, None)
               for s in paths], [s.label for s in paths])
         first += len(new)
-        if not ranked():
+        if not ranked:
             continue
-        if distinct(ranked())[0].cost < before * (1 - HOP_GAIN) and strategy.warps:
-            retime([distinct(ranked())[0]])
+        if distinct(ranked)[0].cost < before * (1 - HOP_GAIN) and strategy.warps:
+            retime([distinct(ranked)[0]])
         hop(hops, hops + strategy.hop_batch, "(time budget)")
         hops += strategy.hop_batch
 
