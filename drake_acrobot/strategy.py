@@ -452,7 +452,7 @@ class Strategy:
         if self.budget_s is None:
             return ""
         return (f"while under {self.budget_s:g} s, rounds of {self.budget_starts} new starts "
-                f"and {self.hop_batch} hops from the cheapest, ranked alike; ")
+                f"and {self.hop_batch} hop(s) from the cheapest, ranked alike; ")
 
     def local_path(self, problem) -> tuple:
         """The stages of a retimed optimum: a Refine on the problem's grid."""
@@ -854,10 +854,12 @@ def distinct(candidates: Sequence[Candidate]) -> list[Candidate]:
 
 @dataclass(frozen=True)
 class SearchResult:
-    """Every path run (``reports``, in run order) and the complete ones (``candidates``)."""
+    """Every path run (``reports``, in run order), the complete ones (``candidates``) and how
+    many rounds the time budget ran (``budget_rounds``)."""
 
     reports: tuple[StageReport, ...]
     candidates: tuple[Candidate, ...]
+    budget_rounds: int = 0
 
 
 def search(problem, strategy: Strategy, refiner: str, pool: Executor,
@@ -950,9 +952,10 @@ def search(problem, strategy: Strategy, refiner: str, pool: Executor,
 
     for first in range(0, strategy.hops if ranked else 0, strategy.hop_batch):
         hop(first, min(first + strategy.hop_batch, strategy.hops), f"of {strategy.hops}")
+    rounds = 0
     if strategy.budget_s is not None:
-        _budget_rounds(problem, strategy, refiner, begin, run, retime, hop, ranked, say)
-    return SearchResult(tuple(reports), tuple(ranked))
+        rounds = _budget_rounds(problem, strategy, refiner, begin, run, retime, hop, ranked, say)
+    return SearchResult(tuple(reports), tuple(ranked), rounds)
 
 
 def _now() -> float:
@@ -961,11 +964,11 @@ def _now() -> float:
 
 
 def _budget_rounds(problem, strategy: Strategy, refiner: str, begin: float, run, retime, hop,
-                   ranked, say) -> None:
+                   ranked, say) -> int:
     """Rounds of ``budget_starts`` new starts (:meth:`Strategy.budget_starts_at`, every
     effort-limit continuation of each) and ``hop_batch`` hops from the cheapest optimum, while
     less than ``budget_s`` has passed since ``begin``; a round's new cheapest is retimed.
-    ``ranked``: the search's ranked optima, which ``run`` extends."""
+    ``ranked``: the search's ranked optima, which ``run`` extends. Returns the rounds run."""
     first = strategy.starts_for(problem) + strategy.retry_starts
     hops = strategy.hops
     round_ = 0
@@ -986,6 +989,7 @@ def _budget_rounds(problem, strategy: Strategy, refiner: str, begin: float, run,
             retime([distinct(ranked)[0]])
         hop(hops, hops + strategy.hop_batch, "(time budget)")
         hops += strategy.hop_batch
+    return round_
 
 
 def _promising(complete: list[Candidate], most: int) -> list[Candidate]:

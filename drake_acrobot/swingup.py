@@ -205,7 +205,8 @@ class SwingUpResult:
     effort after the mesh, worst segment error, cost on the uniform grid before it, the start
     or retiming that found it; ``chosen`` marks the plan's), so that a user sees the
     landscape; ``notes`` say what the plan's figures alone do not (e.g.
-    a free duration that ended on one of its bounds).
+    a free duration that ended on one of its bounds, or how many rounds a time budget ran);
+    ``strategy`` is the strategy as run (:meth:`Strategy.describe`).
     """
 
     problem: SwingUpProblem
@@ -233,6 +234,7 @@ class SwingUpResult:
     stages: tuple[StageReport, ...] = ()
     optima: tuple[dict, ...] = ()
     notes: tuple[str, ...] = ()
+    strategy: str = ""
 
     @property
     def knots(self) -> int:
@@ -287,7 +289,8 @@ def plan_swingup(
             progress(solution.report.describe())
         answer = replace(_answer(solution.report), trajectories=solution.trajectories)
         stages, optima, seed_solver = (solution.report,), (), name
-        tolerance = None
+        tolerance, notes = None, ()
+        described = "one solve by DirectCollocation on the plant from the straight line"
     else:
         have = available_solvers()
         seed_solver = "ipopt" if "ipopt" in have else name
@@ -296,15 +299,21 @@ def plan_swingup(
             strategy = replace(strategy, path=tuple(
                 replace(s, solver=seed_solver) if i == 0 else s
                 for i, s in enumerate(strategy.search_path(problem))))
+        described = strategy.describe(problem)
         if progress is not None:
-            progress(f"strategy: {strategy.describe(problem)}")
+            progress(f"strategy: {described}")
         with worker_pool(strategy, executor) as pool:
             found = search(problem, strategy, refiner, pool, progress)
             answer, stages, optima = _polish(problem, strategy, name, refiner, found, pool,
                                              progress)
         tolerance = strategy.mesh_tolerance
+        notes = () if strategy.budget_s is None else (
+            f"the time budget of {strategy.budget_s:g} s ran {found.budget_rounds} round(s) of "
+            f"new starts and hops: on another machine or under another load, another number "
+            f"of rounds may fit and the plan may differ",)
     wall = time.perf_counter() - start
-    return _result(problem, name, seed_solver, answer, wall, stages, tolerance, optima)
+    plan = _result(problem, name, seed_solver, answer, wall, stages, tolerance, optima)
+    return replace(plan, notes=plan.notes + notes, strategy=described)
 
 
 @dataclass(frozen=True)

@@ -485,12 +485,15 @@ def test_a_time_budget_runs_rounds_of_new_starts_and_hops_until_it_is_spent(monk
         "start 4 warped +0.3 x 1",  # the round's new cheapest, retimed
         "start 4 hop 0", "start 4 hop 1"]  # a hop per round from the cheapest
     assert plan.cost == 60.0 and plan.optima[0]["found_by"] == "start 4"
+    assert any(note.startswith("the time budget of 100 s ran 2 round(s)") for note in plan.notes)
+    assert "while under 100 s, rounds of 2 new starts and 1 hop(s)" in plan.strategy
     # a budget spent by the search itself runs no round; no budget, no round
     for strategy, readings in ((budget, (0.0, 100.0)), (replace(budget, budget_s=None), (0.0,))):
         scripted_clock(monkeypatch, *readings)
         script = Script(monkeypatch, rule)
         plan = plan_swingup(PROBLEM, solver="snopt", strategy=strategy)
         assert script.labels("seed") == ["start 1", "start 2"] and plan.cost == 70.0
+        assert ("ran 0 round(s)" in " ".join(plan.notes)) is (strategy.budget_s is not None)
 
 
 def test_a_time_budget_goes_on_starting_where_no_start_completed(monkeypatch):
