@@ -952,9 +952,8 @@ def search(problem, strategy: Strategy, refiner: str, pool: Executor,
 
     for first in range(0, strategy.hops if ranked else 0, strategy.hop_batch):
         hop(first, min(first + strategy.hop_batch, strategy.hops), f"of {strategy.hops}")
-    rounds = 0
-    if strategy.budget_s is not None:
-        rounds = _budget_rounds(problem, strategy, refiner, begin, run, retime, hop, ranked, say)
+    rounds = (0 if strategy.budget_s is None else
+              _budget_rounds(problem, strategy, refiner, begin, run, retime, hop, ranked, say))
     return SearchResult(tuple(reports), tuple(ranked), rounds)
 
 

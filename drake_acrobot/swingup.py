@@ -312,8 +312,8 @@ def plan_swingup(
             f"new starts and hops: on another machine or under another load, another number "
             f"of rounds may fit and the plan may differ",)
     wall = time.perf_counter() - start
-    plan = _result(problem, name, seed_solver, answer, wall, stages, tolerance, optima)
-    return replace(plan, notes=plan.notes + notes, strategy=described)
+    return _result(problem, name, seed_solver, answer, wall, stages, tolerance, optima,
+                   notes=notes, strategy=described)
 
 
 @dataclass(frozen=True)
@@ -410,7 +410,9 @@ def _failed(problem, reports) -> _Answer:
 
 
 def _result(problem, name, seed_solver, answer: _Answer, wall, stages, knot_tolerance,
-            optima=()) -> SwingUpResult:
+            optima=(), *, notes=(), strategy: str = "") -> SwingUpResult:
+    """The result of ``answer``, measured; ``notes``: the planner's own, after those the
+    figures call for."""
     p = problem.params
     t, x, u = answer.t, answer.x, answer.u
     boundary = max(np.max(np.abs(x[0] - problem.x_start)), np.max(np.abs(x[-1] - problem.x_goal)))
@@ -429,7 +431,7 @@ def _result(problem, name, seed_solver, answer: _Answer, wall, stages, knot_tole
         x_traj = u_traj = PiecewisePolynomial()
         mid = every = segments = np.array([np.inf])
     duration = float(t[-1] - t[0])
-    notes = []
+    extra, notes = notes, []
     if answer.success and problem.duration is None:
         for bound, word in ((problem.max_duration, "upper"), (problem.min_duration, "lower")):
             if abs(duration - bound) <= 1e-6 * bound:
@@ -445,5 +447,5 @@ def _result(problem, name, seed_solver, answer: _Answer, wall, stages, knot_tole
         knot_integration_error=float(np.max(segments)),
         knot_integration_error_median=float(np.median(segments)),
         knot_tolerance=knot_tolerance, stages=tuple(stages), optima=tuple(optima),
-        notes=tuple(notes),
+        notes=(*notes, *extra), strategy=strategy,
     )
