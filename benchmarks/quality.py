@@ -16,12 +16,15 @@ For each problem, in one run:
 The reference cost is the cheapest accurate cost of the two and, where
 ``benchmarks/reference/<problem>.csv`` holds the knots of a cheaper optimum found once by a
 longer search (e.g. the 3-link's, by basin hopping), that one re-solved the same way (the
-column ``known``): the best known. The ratio is the default plan's accurate cost over it,
-and "within" says whether it is within 1 %.
+column ``known``; for a free duration of 2-6 s, also the best known of the same chain at a
+fixed 6 s in the same run, since a plan of it is a plan of the free problem): the best
+known. The ratio is the default plan's accurate cost over it, and "within" says whether it
+is within 1 %.
 
 Problems: the note's 2-link acrobot at 4 s and 6 s and with a free duration of 2-6 s, the
-3-link at 4 s (``--links 3``), ``--random`` other 2-link acrobots (seeded masses 0.5-2 kg,
-lengths 0.5-1.5 m, torque limits 6-15 N*m, their default duration and knots), and
+same three for the 3-link (``--links 3``), longer point-mass chains at 4 s (``--links N``),
+``--random`` other 2-link acrobots (seeded masses 0.5-2 kg, lengths 0.5-1.5 m, torque limits
+6-15 N*m, their default duration and knots), and
 ``--chains``: the other chains of ``benchmarks/chains.py`` at the package's defaults (Drake's
 own acrobot with its URDF read back and an 8 N*m elbow, the DFKI acrobot, the 4- and 5-link
 point-mass chains).
@@ -103,6 +106,18 @@ def _resolved(problem, t, x, u, fine: int) -> tuple[float, float]:
     return effort_integral(t, u), float(np.max(knot_integration_errors(problem.params, t, x, u)))
 
 
+def best_known(problem, name: str, bests: dict) -> float:
+    """The stored best-known cost of row ``name``; for a free duration 2-6 s, also the best
+    known of the same chain at a fixed 6 s (stored, or ``bests`` of this run), since a plan
+    of it is a plan of the free problem (nan if none)."""
+    if problem.duration is not None:
+        return stored_cost(problem, name)
+    fixed_name = name.replace("free 2-6 s", "6 s")
+    fixed = replace(problem, duration=problem.max_duration, min_duration=None,
+                    max_duration=None)
+    return float(np.fmin(stored_cost(fixed, fixed_name), bests.get(fixed_name, float("nan"))))
+
+
 def chain_problem(name: str) -> SwingUpProblem:
     """The swing-up of a named chain at the package's defaults; ``drake_acrobot``:
     :func:`chains.drake_acrobot_params`."""
@@ -116,12 +131,12 @@ def chain_problem(name: str) -> SwingUpProblem:
 def problems(links: int, random: int, seed: int, chains=()):
     """(name, problem) of every row."""
     rows = []
-    if links == 2:
-        p = default_params(2)
-        rows += [("2-link 4 s", SwingUpProblem(p)),
-                 ("2-link 6 s", SwingUpProblem(p, duration=6.0)),
-                 ("2-link free 2-6 s", SwingUpProblem(p, duration=None, min_duration=2.0,
-                                                      max_duration=6.0))]
+    if links in (2, 3):  # the note's acrobots: the issue's three problems each
+        p = default_params(links)
+        rows += [(f"{links}-link 4 s", SwingUpProblem(p)),
+                 (f"{links}-link 6 s", SwingUpProblem(p, duration=6.0)),
+                 (f"{links}-link free 2-6 s", SwingUpProblem(p, duration=None, min_duration=2.0,
+                                                             max_duration=6.0))]
     else:
         rows.append((f"{links}-link 4 s", SwingUpProblem(default_params(links))))
     rng = np.random.default_rng(seed)
@@ -160,7 +175,7 @@ def main(argv=None) -> int:
     print(f"{'problem':<44} {'knots':>5} | {'T s':>5} {'effort':>8} {'worst':>7} {'wall s':>6} | "
           f"{'acc':>8} {'acc err':>7} | {'ref':>8} {'ref T':>5} {'acc err':>7} {'wall s':>6} | "
           f"{'known':>8} | {'ratio':>6} within")
-    ratios = []
+    ratios, bests = [], {}
     for name, problem in rows:
         begin = time.perf_counter()
         plan = plan_swingup(problem)
@@ -174,9 +189,10 @@ def main(argv=None) -> int:
             continue
         ours, ours_err = accurate_cost(problem, plan)
         ref, ref_err = accurate_cost(problem, deep)
-        known = stored_cost(problem, name)
+        known = best_known(problem, name, bests)
         accurate_refs = [c for c, err in ((ours, ours_err), (ref, ref_err)) if err <= ACCURATE]
         best = min((c for c in (*accurate_refs, known) if np.isfinite(c)), default=float("nan"))
+        bests[name] = best
         ratio = ours / best if ours_err <= ACCURATE else float("nan")
         if np.isfinite(ratio):  # else neither plan re-solves accurately: no reference
             ratios.append(ratio)
