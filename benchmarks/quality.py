@@ -113,9 +113,11 @@ def best_known(problem, name: str, bests: dict) -> float:
     if problem.duration is not None:
         return stored_cost(problem, name)
     fixed_name = name.replace("free 2-6 s", "6 s")
+    if fixed_name in bests:  # that row's best known, its stored knots already re-solved
+        return bests[fixed_name]
     fixed = replace(problem, duration=problem.max_duration, min_duration=None,
                     max_duration=None)
-    return float(np.fmin(stored_cost(fixed, fixed_name), bests.get(fixed_name, float("nan"))))
+    return stored_cost(fixed, fixed_name)
 
 
 def chain_problem(name: str) -> SwingUpProblem:
