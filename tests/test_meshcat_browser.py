@@ -22,13 +22,23 @@ WIDTH, HEIGHT = 800, 600
 
 
 def screenshot(html, png, profile, milliseconds):
-    """Chromium's view of ``html`` after ``milliseconds`` of (virtual) time."""
-    subprocess.run([CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic",
-                    "--no-first-run", "--disable-background-networking",
-                    "--disable-component-update", "--disable-sync", "--enable-unsafe-swiftshader",
-                    f"--user-data-dir={profile}", f"--window-size={WIDTH},{HEIGHT}",
-                    f"--virtual-time-budget={milliseconds}", f"--screenshot={png}",
-                    html.as_uri()], check=True, capture_output=True, timeout=120)
+    """Chromium's view of ``html`` after ``milliseconds`` of (virtual) time, each call in a
+    fresh profile under ``profile``; a browser that hangs (seen once in CI, with one profile
+    for both shots) is started once more in another, and what it shows is still checked."""
+    for attempt in range(2):
+        try:
+            subprocess.run([CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu",
+                            "--disable-quic", "--no-first-run", "--disable-background-networking",
+                            "--disable-component-update", "--disable-sync",
+                            "--enable-unsafe-swiftshader",
+                            f"--user-data-dir={profile / f'{png.stem}-{attempt}'}",
+                            f"--window-size={WIDTH},{HEIGHT}",
+                            f"--virtual-time-budget={milliseconds}", f"--screenshot={png}",
+                            html.as_uri()], check=True, capture_output=True, timeout=120)
+            break
+        except subprocess.TimeoutExpired:
+            if attempt == 1:
+                raise
     return imread(png)[:, :, :3]
 
 
