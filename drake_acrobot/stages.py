@@ -74,6 +74,22 @@ class Final:
 
 
 @dataclass(frozen=True)
+class Pumping:
+    """An energy-pumping law as an initial guess (:mod:`drake_acrobot.pumping`): every
+    actuated joint tracks ``alpha_j atan(gain v_1)`` (rad; ``gain`` in s/rad), the rollout
+    blended into the upright after ``blend`` of the duration."""
+
+    alpha: tuple[float, ...]
+    gain: float = 1.0
+    blend: float = 0.5
+
+    @property
+    def label(self) -> str:
+        return (f"pumping {' '.join(f'{a:+g}' for a in self.alpha)}, "
+                f"upright from {self.blend:g} T")
+
+
+@dataclass(frozen=True)
 class Start:
     """An initial guess (rad, rad/s against s): the straight line from hanging to upright
     (``index`` 0) or its smooth perturbation number ``index``, plus ``winding`` extra
@@ -84,7 +100,8 @@ class Start:
     (``Strategy.duration_continuation``); ``at_limits``: its path solves at the chain's own
     effort limits from the seed on (no continuation in the limit); ``continuation``: the
     effort limits' scales its path goes through (None: the strategy's first,
-    ``Strategy.continuations_for``)."""
+    ``Strategy.continuations_for``); ``pump``: the guess is that energy-pumping rollout
+    instead of the straight line and its perturbation (its winding added alike)."""
 
     index: int
     winding: int = 0
@@ -94,6 +111,7 @@ class Start:
     joint: int = 1
     at_limits: bool = False
     continuation: tuple[float | None, ...] | None = None
+    pump: Pumping | None = None
 
     @property
     def label(self) -> str:
@@ -105,7 +123,8 @@ class Start:
         if self.continuation is not None and not self.at_limits:
             limits = ", limits " + " -> ".join("none" if c is None else f"x{c:g}"
                                               for c in self.continuation)
-        return (f"start {self.index + 1}{turns}{span}{free}{limits}"
+        pump = "" if self.pump is None else f", {self.pump.label}"
+        return (f"start {self.index + 1}{pump}{turns}{span}{free}{limits}"
                 f"{' (retry)' if self.retry else ''}")
 
 

@@ -55,6 +55,7 @@ from pydrake.trajectories import PiecewisePolynomial
 from .accuracy import equidistribute, knot_integration_errors, objective
 from .errors import ProblemError
 from .params import DEFAULT_MESH_TOLERANCE
+from .pumping import pumping_family, pumping_guess
 from .solvers import solve_program
 from .stages import Final, Hop, Mesh, Refine, Seed, StageReport, Start, Warp, add_sine_modes
 from .transcription import HermiteSimpson, hermite_trajectories
@@ -116,6 +117,9 @@ class Strategy:
             entry (revolutions out and back), with and without the duration continuation
             (measured, 3 links, 4 s: every cheapest optimum found turns the last elbow; the
             first elbow's windings alone ended at 104.1).
+        pumping_starts: the first round also starts from energy-pumping rollouts
+            (:func:`drake_acrobot.pumping.pumping_family`), each without and with the last
+            elbow a revolution out and back (:meth:`starts`).
         seed: random seed of the perturbations.
         seed_max_iterations: IPOPT's cap per seed; None: :meth:`seed_iterations_for`.
         seed_tolerance: constraint tolerance of the seeds.
@@ -186,6 +190,7 @@ class Strategy:
     seed_starts: int | None = None
     windings: tuple[int, ...] = (0, 1)
     elbow_windings: tuple[int, ...] = (1, -1)
+    pumping_starts: bool = False
     seed: int = 0
     seed_max_iterations: int | None = None
     seed_tolerance: float = 1e-6
@@ -268,6 +273,9 @@ class Strategy:
             if len(set(self.continuations)) != len(self.continuations):
                 raise ProblemError(f"Strategy.continuations must differ from one another, "
                                    f"got {self.continuations!r}")
+        if not isinstance(self.pumping_starts, bool):
+            raise ProblemError(f"Strategy.pumping_starts must be True or False, "
+                               f"got {self.pumping_starts!r}")
         if not isinstance(self.retry_at_limits, bool):
             raise ProblemError(f"Strategy.retry_at_limits must be True or False, "
                                f"got {self.retry_at_limits!r}")
@@ -295,9 +303,20 @@ class Strategy:
 
     def starts_for(self, problem) -> int:
         """The first round's starts: :meth:`first_elbow_starts`, plus two per
-        ``elbow_windings`` entry for every elbow beyond the first (:meth:`starts`)."""
+        ``elbow_windings`` entry for every elbow beyond the first, plus with
+        ``pumping_starts`` two per pumping law (:meth:`starts`)."""
+        return self._perturbed_starts(problem) + len(self.pumping_laws(problem))
+
+    def _perturbed_starts(self, problem) -> int:
         further = max(0, problem.params.n_links - 2)
         return self.first_elbow_starts(problem) + 2 * len(self.elbow_windings) * further
+
+    def pumping_laws(self, problem) -> list:
+        """The pumping starts' laws, each twice (without and with the last elbow's winding);
+        empty without ``pumping_starts``."""
+        if not self.pumping_starts:
+            return []
+        return [law for law in pumping_family(problem.params.n_inputs) for _ in range(2)]
 
     def seed_iterations_for(self, problem) -> int:
         """IPOPT's cap per seed of ``problem`` (see docs/benchmarks.md for the measurements):
@@ -393,9 +412,17 @@ class Strategy:
         minimum effort usually wants it)."""
         out = []
         first_elbow = self.first_elbow_starts(problem)
-        further_elbows = range(first_elbow, self.starts_for(problem))
+        further_elbows = range(first_elbow, self._perturbed_starts(problem))
         per_elbow = 2 * len(self.elbow_windings)
+        pumping = self.pumping_laws(problem)
+        pumping_range = range(self._perturbed_starts(problem), self.starts_for(problem))
         for j in range(first, first + count):
+            if j in pumping_range:
+                k = j - pumping_range.start
+                duration = None if problem.duration is not None else problem.max_duration
+                out.append(Start(j, k % 2, duration, joint=problem.params.n_links - 1,
+                                 pump=pumping[k]))
+                continue
             if j in further_elbows:
                 k = j - first_elbow
                 joint, rest = 2 + k // per_elbow, k % per_elbow
@@ -613,11 +640,15 @@ def with_free_duration(problem, free: tuple[float, float] | None):
 def _seed(problem, start: Start, stage: Seed, strategy: Strategy, label):
     if not isinstance(start, Start):
         raise ProblemError("a Seed stage needs a Start to solve from")
-    guess = initial_guess(problem, start, stage.knots, strategy.seed)
+    if start.pump is not None:
+        guess = pumping_guess(problem, start.pump, start.duration or problem.nominal_duration,
+                              stage.knots, start.winding, start.joint)
+    else:
+        guess = (initial_guess(problem, start, stage.knots, strategy.seed), None)
     cap = stage.max_iterations or strategy.seed_iterations_for(problem)
     problem = with_free_duration(with_effort_scale(problem, stage.effort_scale),
                                  stage.free_duration)
-    return _solve(problem, stage.knots, (guess, None), stage.solver, cap, stage.tolerance,
+    return _solve(problem, stage.knots, guess, stage.solver, cap, stage.tolerance,
                   "seed", label)
 
 

@@ -333,7 +333,7 @@ def test_quick_is_a_smaller_strategy():
     (dict(mesh_tolerance=0.0), "mesh_tolerance"), (dict(mesh_tolerance=float("nan")),
                                                    "mesh_tolerance"),
     (dict(mesh_rounds=0), "mesh_rounds"), (dict(retry_starts=-1), "retry_starts"),
-    (dict(retry_at_limits=1), "retry_at_limits"),
+    (dict(retry_at_limits=1), "retry_at_limits"), (dict(pumping_starts="yes"), "pumping_starts"),
     (dict(refiner="cplex"), "refiner"), (dict(continuations=((None, 2.0),)), "ending with 1.0"),
     (dict(continuations=((0.5, 1.0),)), "continuations"), (dict(continuations=()), "continu"),
     (dict(continuations=(None, 1.0)), "tuples of effort scales"),
