@@ -13,6 +13,7 @@ plan's effort).
 
     python benchmarks/pumping_seeds.py --links 3                 # 48 seeds, about 3 minutes
     python benchmarks/pumping_seeds.py --links 3 --windings      # 240 seeds, about 12 minutes
+    python benchmarks/pumping_seeds.py --links 3 --windings --duration 6
 """
 
 from __future__ import annotations
@@ -25,55 +26,23 @@ from concurrent.futures import ProcessPoolExecutor
 import numpy as np
 
 from drake_acrobot import default_params
-from drake_acrobot.dynamics import ChainDynamics
-from drake_acrobot.simulate import integrate_rk4
-from drake_acrobot.stages import Refine
+from drake_acrobot.pumping import pumping_guess
+from drake_acrobot.stages import Pumping, Refine
 from drake_acrobot.strategy import DEFAULT_STRATEGY, run_path
 from drake_acrobot.swingup import SwingUpProblem, plan_swingup
 
-NUDGE = 0.3  # rad/s of the first link at t = 0: the pumping law is zero at rest
-STEPS = 800  # RK4 steps of a rollout
-UNLIMITED = 10.0  # N*m: the torque a rollout may use where the chain has no limit
-
-
-def rollout(problem, alpha, c: float):
-    """(t (S,), x (S, 2n), u (S, n_u)) of the pumping law over the nominal duration."""
-    p = problem.params
-    dyn = ChainDynamics(p)
-    n = p.n_links
-    limits = p.torque_limit or (None,) * p.n_inputs
-    u_max = np.array([UNLIMITED if lim is None else lim for lim in limits])
-    joints = [int(np.flatnonzero(dyn.B[:, k])[0]) for k in range(p.n_inputs)]
-    kp = 4.0 * u_max.max()
-    kd = kp / 4.0
-
-    def law(x):
-        target = np.array(alpha) * np.arctan(c * x[n])
-        return np.clip(kp * (target - x[joints]) - kd * x[[n + j for j in joints]], -u_max, u_max)
-
-    t = np.linspace(0.0, problem.nominal_duration, STEPS + 1)
-    x0 = np.array(problem.x_start, dtype=float)
-    x0[n] += NUDGE
-    x = integrate_rk4(lambda _, xi: dyn.dynamics(xi, law(xi)), x0, t)
-    return t, x, np.array([law(xi) for xi in x])
-
 
 def seed_samples(problem, alpha, c: float, f: float, winding: tuple[int, int], knots: int):
-    """The rollout on ``knots`` knots, blended into the goal after ``f T``, plus ``winding``
-    (joint, revolutions): (t, x, u) as a stage's samples."""
-    n = problem.params.n_links
-    tr, xr, ur = rollout(problem, alpha, c)
-    t = np.linspace(0.0, tr[-1], knots)
-    q = np.array([np.interp(t, tr, xr[:, i]) for i in range(n)]).T
-    u = np.array([np.interp(t, tr, ur[:, k]) for k in range(ur.shape[1])]).T
-    s = np.clip((t / t[-1] - f) / (1.0 - f), 0.0, 1.0)
-    w = (s * s * (3.0 - 2.0 * s))[:, None]
-    q = (1.0 - w) * q + w * problem.x_goal[:n]
+    """The rollout of :func:`drake_acrobot.pumping.pumping_guess` on ``knots`` knots, blended
+    into the goal after ``f T``, plus ``winding`` (joint, revolutions): (t, x, u) as a stage's
+    samples."""
     joint, turns = winding
-    if turns:
-        q[:, joint] += 2 * np.pi * turns * np.sin(np.pi * t / t[-1])
-    v = np.gradient(q, t, axis=0)
-    return t, np.hstack([q, v]), (1.0 - w) * u
+    T = problem.nominal_duration
+    x_traj, u_traj = pumping_guess(problem, Pumping(tuple(alpha), c, f), T, knots, turns,
+                                   joint)
+    t = np.linspace(0.0, T, knots)
+    return (t, np.array([x_traj.value(ti).ravel() for ti in t]),
+            np.array([u_traj.value(ti).ravel() for ti in t]))
 
 
 def run_seed(problem, alpha, c, f, winding):
@@ -98,8 +67,10 @@ def main() -> None:
     parser.add_argument("--links", type=int, default=3)
     parser.add_argument("--windings", action="store_true",
                         help="also every elbow +-1 revolution out and back")
+    parser.add_argument("--duration", type=float, default=None,
+                        help="fixed duration, s (default: the chain's default)")
     args = parser.parse_args()
-    problem = SwingUpProblem(default_params(args.links))
+    problem = SwingUpProblem(default_params(args.links), duration=args.duration)
     begin = time.perf_counter()
     plan = plan_swingup(problem)
     ranked = min(o["cost"] for o in plan.optima) if plan.optima else float("nan")
