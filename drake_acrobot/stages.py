@@ -27,7 +27,8 @@ class Seed:
     ``max_iterations`` (None: the strategy's rule for the problem), to ``tolerance``, with the
     chain's effort limits times ``effort_scale`` (None: no limit; a continuation in the
     limit starts from the easier problem); ``free_duration`` (lo, hi): a fixed duration T
-    left free in [lo T, hi T] (a continuation in the duration)."""
+    left free in [lo T, hi T] (a continuation in the duration); ``hold_duration``: a free
+    duration held at the start's (the reverse continuation: T is freed by a later stage)."""
 
     knots: int = 11
     solver: str = "ipopt"
@@ -35,6 +36,7 @@ class Seed:
     tolerance: float = 1e-6
     effort_scale: float | None = 1.0
     free_duration: tuple[float, float] | None = None
+    hold_duration: bool = False
 
 
 @dataclass(frozen=True)
@@ -42,7 +44,8 @@ class Refine:
     """Resample the previous stage's knots onto ``knots`` knots (None: the problem's) and solve
     by ``solver`` (None: the strategy's refiner for the problem), capped at ``max_iterations``
     (None: scaled with the grid), with the effort limits times ``effort_scale`` (None: none)
-    and, with ``free_duration`` (lo, hi), a fixed duration T left free in [lo T, hi T]."""
+    and, with ``free_duration`` (lo, hi), a fixed duration T left free in [lo T, hi T];
+    ``hold_duration``: a free duration held at the previous knots' own."""
 
     knots: int | None = None
     solver: str | None = None
@@ -50,6 +53,7 @@ class Refine:
     tolerance: float = 1e-8
     effort_scale: float | None = 1.0
     free_duration: tuple[float, float] | None = None
+    hold_duration: bool = False
 
 
 @dataclass(frozen=True)

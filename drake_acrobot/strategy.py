@@ -119,7 +119,7 @@ class Strategy:
             first elbow's windings alone ended at 104.1).
         pumping_starts: the first round also starts from energy-pumping rollouts
             (:func:`drake_acrobot.pumping.pumping_family`), each without and with the last
-            elbow a revolution out and back (:meth:`starts`).
+            elbow a revolution out and back (:meth:`starts`); None: :meth:`pumps`.
         seed: random seed of the perturbations.
         seed_max_iterations: IPOPT's cap per seed; None: :meth:`seed_iterations_for`.
         seed_tolerance: constraint tolerance of the seeds.
@@ -141,9 +141,15 @@ class Strategy:
             7.1 N*m, and every first-round step from them to the limit ran out of iterations;
             seeded at the limit, 4 of 20 starts complete).
         local_rounds, local_optima, warps: local search: up to ``local_rounds`` rounds, each
-            retiming the ``local_optima`` cheapest optima not retimed yet by every ``warps``
+            retiming the ``local_optima`` (None: :meth:`local_optima_for`) cheapest optima not
+            retimed yet by every ``warps``
             entry (amount, waves); a round that finds nothing ``LOCAL_GAIN`` cheaper ends it
-            (0: no local search).
+            (0: no local search); with ``local_lineages`` (None:
+            :meth:`follows_lineages`), a round's origins descend from
+            different starts (:func:`local_origins`), the ranking mesh's places go round
+            them, and each lineage goes on to another round only while the last made it
+            ``LOCAL_GAIN`` cheaper (so that a start whose first optimum is dear but whose
+            retimings descend fast is followed, however cheap another start's are).
         hops, hop_sigmas, hop_batch: basin hopping after local search: up to ``hops`` shakes
             (:class:`Hop`) of the cheapest optimum, ``hop_batch`` at a time (run side by
             side), hop ``i`` of amplitude ``hop_sigmas[(i // hop_batch) % len(hop_sigmas)]``
@@ -169,6 +175,10 @@ class Strategy:
             solves its first-scale stages with the duration free in [lo T, hi T], then the
             rest at T (measured, 2-link, 6 s: the free-duration search ends at 6 s on an
             optimum of 26.9 that no fixed-6 s start reached, 35.3 at best); None: none.
+        hold_longest: for a free duration, the starts at its longest hold it through every
+            stage of their path but the last, which frees it (the reverse continuation: a plan
+            of the longest fixed duration is one of the free problem, and minimum effort
+            usually wants the longest); None: for more than two links.
         mesh_tolerance, rank_mesh_rounds, mesh_rounds: the :class:`Mesh` stages (rad and
             rad/s): every path ends with ``rank_mesh_rounds`` moves of its knots, enough for
             optima to compare by what their knots are worth (a uniform grid under-resolves
@@ -177,7 +187,8 @@ class Strategy:
             None: uniform knots only (faster, but a segment or two may miss by a tenth of a
             radian or more, and optima compare by costs their knots do not earn).
         rank_candidates: at most this many optima of a round, those within ``RANK_RATIO``
-            of its cheapest on the uniform grid, go through the ranking mesh.
+            of its cheapest on the uniform grid, go through the ranking mesh; None:
+            :meth:`rank_candidates_for`.
         polish_candidates: how many of the cheapest optima may get the full mesh, in turn,
             until one's knots meet the tolerance (a coarse grid lets some optima look cheap by
             what it does not resolve).
@@ -190,7 +201,7 @@ class Strategy:
     seed_starts: int | None = None
     windings: tuple[int, ...] = (0, 1)
     elbow_windings: tuple[int, ...] = (1, -1)
-    pumping_starts: bool = False
+    pumping_starts: bool | None = None
     seed: int = 0
     seed_max_iterations: int | None = None
     seed_tolerance: float = 1e-6
@@ -200,11 +211,13 @@ class Strategy:
     refiner: str | None = None
     continuations: tuple[tuple[float | None, ...], ...] | None = None
     duration_continuation: tuple[float, float] | None = (0.5, 1.0)
+    hold_longest: bool | None = None
     path: tuple | None = None
     retry_starts: int = 10
     retry_at_limits: bool = True
     local_rounds: int = 2
-    local_optima: int = 2
+    local_optima: int | None = None
+    local_lineages: bool | None = None
     warps: tuple[tuple[float, int], ...] = DEFAULT_WARPS
     hops: int = 0
     hop_sigmas: tuple[float, ...] = (0.3, 0.6)
@@ -214,7 +227,7 @@ class Strategy:
     mesh_tolerance: float | None = DEFAULT_MESH_TOLERANCE
     mesh_rounds: int = 8
     rank_mesh_rounds: int = 2
-    rank_candidates: int = 4
+    rank_candidates: int | None = None
     polish_candidates: int = 3
     workers: int | None = None
     use_seed: bool = True
@@ -226,13 +239,15 @@ class Strategy:
                   "rank_candidates": 1, "polish_candidates": 1, "budget_starts": 1}
         for name, least in counts.items():
             value = getattr(self, name)
-            if name == "seed_starts" and value is None:
+            if name in ("seed_starts", "rank_candidates") and value is None:
                 continue
             if isinstance(value, bool) or not isinstance(value, int) or value < least:
                 raise ProblemError(f"Strategy.{name} must be an integer >= {least}, "
                                    f"got {value!r}")
         for name in ("retry_starts", "local_rounds", "local_optima", "hops"):
             value = getattr(self, name)
+            if name == "local_optima" and value is None:
+                continue
             if isinstance(value, bool) or not isinstance(value, int) or value < 0:
                 raise ProblemError(f"Strategy.{name} must be an integer >= 0, got {value!r}")
         if self.mesh_tolerance is not None and not (
@@ -273,9 +288,10 @@ class Strategy:
             if len(set(self.continuations)) != len(self.continuations):
                 raise ProblemError(f"Strategy.continuations must differ from one another, "
                                    f"got {self.continuations!r}")
-        if not isinstance(self.pumping_starts, bool):
-            raise ProblemError(f"Strategy.pumping_starts must be True or False, "
-                               f"got {self.pumping_starts!r}")
+        for name in ("pumping_starts", "local_lineages", "hold_longest"):
+            if getattr(self, name) is not None and not isinstance(getattr(self, name), bool):
+                raise ProblemError(f"Strategy.{name} must be None, True or False, "
+                                   f"got {getattr(self, name)!r}")
         if not isinstance(self.retry_at_limits, bool):
             raise ProblemError(f"Strategy.retry_at_limits must be True or False, "
                                f"got {self.retry_at_limits!r}")
@@ -292,6 +308,39 @@ class Strategy:
         if self.seed_starts is not None:
             return self.seed_starts
         return 6 if problem.params.n_links <= 2 else 10
+
+    @staticmethod
+    def _longer_chain_rule(value: bool | None, problem) -> bool:
+        """``value``, or by default (None) whether the chain has more than two links."""
+        return problem.params.n_links > 2 if value is None else value
+
+    def pumps(self, problem) -> bool:
+        """``pumping_starts``, or by default for more than two links. Measured
+        (docs/benchmarks.md, stop 27): 3 links, 6 s, the pumping starts' optima descend to
+        39.9 where the default's other starts end at 65.9; 2 links stay at their best known
+        without them (and would run 24 paths more)."""
+        return self._longer_chain_rule(self.pumping_starts, problem)
+
+    def follows_lineages(self, problem) -> bool:
+        """``local_lineages``, or by default for more than two links (with the pumping
+        starts: 3 links, 4 s, their optima crowd out the start whose retimings descend to
+        the default's 56.45 otherwise)."""
+        return self._longer_chain_rule(self.local_lineages, problem)
+
+    def rank_candidates_for(self, problem) -> int:
+        """``rank_candidates``, or by default 4 for 2 links and 8 for more (measured, 4 links,
+        4 s: with the pumping starts, 4 places went to other optima and the default's 81.39
+        came from a start 5th by its uniform cost; with 8, 81.39 again)."""
+        if self.rank_candidates is not None:
+            return self.rank_candidates
+        return 4 if problem.params.n_links <= 2 else 8
+
+    def local_optima_for(self, problem) -> int:
+        """``local_optima``, or by default 2 for 2 links and 3 for more (the pumping starts'
+        two lineages and the one a perturbed start descends from)."""
+        if self.local_optima is not None:
+            return self.local_optima
+        return 2 if problem.params.n_links <= 2 else 3
 
     def continuations_for(self, problem) -> tuple[tuple[float | None, ...], ...]:
         """``continuations``, or by default: for 2 links, from no limit, from 2x and from 3x
@@ -314,7 +363,7 @@ class Strategy:
     def pumping_laws(self, problem) -> list:
         """The pumping starts' laws, each twice (without and with the last elbow's winding);
         empty without ``pumping_starts``."""
-        if not self.pumping_starts:
+        if not self.pumps(problem):
             return []
         return [law for law in pumping_family(problem.params.n_inputs) for _ in range(2)]
 
@@ -362,7 +411,18 @@ class Strategy:
                    for scale in scales[1:]]
         if len(stages) == 1:
             stages.append(Refine(problem.knots, None, None, self.tolerance, 1.0))
+        if self.holds_duration(problem, start):
+            if len(scales) == 1:  # no limit step to free T at: a last Refine does
+                stages.append(Refine(problem.knots, None, None, self.tolerance, 1.0))
+            stages = [replace(s, hold_duration=True) for s in stages[:-1]] + stages[-1:]
         return tuple(stages)
+
+    def holds_duration(self, problem, start: Start | None) -> bool:
+        """Whether ``start``'s path holds a free duration at the start's until its last
+        stage: ``hold_longest``, a free duration, and the start at its longest."""
+        return (self._longer_chain_rule(self.hold_longest, problem)
+                and problem.duration is None and start is not None
+                and start.duration == problem.max_duration)
 
     def continues_in_limits(self, problem) -> bool:
         """Whether the paths go through the effort-limit continuations: a chain with effort
@@ -466,9 +526,13 @@ class Strategy:
         limits = f" x {paths} effort-limit continuations" if paths > 1 else ""
         return (f"{self.starts_for(problem)} starts{limits} x "
                 f"[{names(self.search_path(problem))}]; the "
-                f"promising (up to {self.rank_candidates}, within {RANK_RATIO:g} x the "
-                f"cheapest) x [{names(self.rank_path())}]; local search {self.local_rounds} "
-                f"round(s) x {self.local_optima} optima x {len(self.warps)} retimings x "
+                f"promising (up to {self.rank_candidates_for(problem)}, within "
+                f"{RANK_RATIO:g} x the cheapest) x [{names(self.rank_path())}]; "
+                f"local search {self.local_rounds} "
+                f"round(s) x {self.local_optima_for(problem)} optima"
+                f"{' (one per start)' if self.follows_lineages(problem) else ''} x "
+                f"{len(self.warps)} "
+                f"retimings x "
                 f"[{names(self.local_path(problem))}], ranked alike; "
                 f"{f'{self.hops} hops from the cheapest, ranked alike; ' if self.hops else ''}"
                 f"{self._describe_budget()}"
@@ -492,6 +556,7 @@ def _stage_name(stage) -> str:
         limit = ", no limit" if scale is None else "" if scale == 1.0 else f", limit x{scale:g}"
         free = "" if stage.free_duration is None else \
             f", T free in {stage.free_duration[0]:g}-{stage.free_duration[1]:g} T"
+        free += ", T held" if stage.hold_duration else ""
         return f"{type(stage).__name__}({stage.knots or 'all'}{limit}{free})"
     if isinstance(stage, Mesh):
         return f"Mesh({stage.tolerance:g}, {stage.rounds} moves)"
@@ -502,7 +567,7 @@ DEFAULT_STRATEGY = Strategy()
 """The package's strategy with its default settings."""
 
 QUICK = Strategy(seed_starts=6, continuations=((None, 1.0),), local_rounds=0,
-                 rank_candidates=2, polish_candidates=1)
+                 rank_candidates=2, polish_candidates=1, pumping_starts=False)
 """Fewer starts, one effort-limit continuation, no local search: a good plan sooner, not the
 best one (``--quick``)."""
 
@@ -637,6 +702,13 @@ def with_free_duration(problem, free: tuple[float, float] | None):
                    max_duration=hi * problem.duration)
 
 
+def with_duration(problem, duration: float):
+    """``problem`` with a free duration held at ``duration`` s (a fixed one as it is)."""
+    if problem.duration is not None:
+        return problem
+    return replace(problem, duration=duration, min_duration=None, max_duration=None)
+
+
 def _seed(problem, start: Start, stage: Seed, strategy: Strategy, label):
     if not isinstance(start, Start):
         raise ProblemError("a Seed stage needs a Start to solve from")
@@ -648,6 +720,8 @@ def _seed(problem, start: Start, stage: Seed, strategy: Strategy, label):
     cap = stage.max_iterations or strategy.seed_iterations_for(problem)
     problem = with_free_duration(with_effort_scale(problem, stage.effort_scale),
                                  stage.free_duration)
+    if stage.hold_duration:
+        problem = with_duration(problem, start.duration or problem.nominal_duration)
     return _solve(problem, stage.knots, guess, stage.solver, cap, stage.tolerance,
                   "seed", label)
 
@@ -655,6 +729,8 @@ def _seed(problem, start: Start, stage: Seed, strategy: Strategy, label):
 def _refine(problem, samples, warp, stage: Refine, strategy: Strategy, refiner, label):
     problem = with_free_duration(with_effort_scale(problem, stage.effort_scale),
                                  stage.free_duration)
+    if stage.hold_duration:
+        problem = with_duration(problem, float(samples[0][-1]))
     knots = stage.knots or problem.knots
     if isinstance(warp, Hop):
         guess = hopped_guess(problem.params, samples, warp, strategy.seed)
@@ -910,7 +986,8 @@ def search(problem, strategy: Strategy, refiner: str, pool: Executor,
             reports.extend(result)
             if _complete(result, problem.knots):
                 complete.append(Candidate(label, len(ranked) + len(complete), result))
-        promising = _promising(complete, strategy.rank_candidates)
+        promising = _promising(complete, strategy.rank_candidates_for(problem),
+                               strategy.follows_lineages(problem))
         rank = strategy.rank_path()
         if rank:
             results = run_tasks(pool, [(problem, (c.samples, None, c.label), rank, strategy,
@@ -952,19 +1029,29 @@ def search(problem, strategy: Strategy, refiner: str, pool: Executor,
         run([(problem, (c.uniform_samples, w, None), local, strategy, refiner, None)
              for c, w in warps], [w.label for _, w in warps])
 
+    improving: set[str] | None = None  # with lineages: those the last round made cheaper
     for round_ in range(strategy.local_rounds):
         if not ranked:
             break
         best_before = distinct(ranked)[0].cost
-        origins = [c for c in distinct(ranked) if c.label not in retimed]
-        origins = origins[: strategy.local_optima]
+        candidates = [c for c in distinct(ranked)
+                      if improving is None or lineage(c.label) in improving]  # lineages only
+        origins = local_origins(candidates, retimed, strategy.local_optima_for(problem),
+                                strategy.follows_lineages(problem))
         if not origins:
             break
         if say is not None:
             say(f"local search, round {round_ + 1}: {len(origins) * len(strategy.warps)} "
                 f"retimings of {', '.join(f'{c.label} ({c.cost:.4g})' for c in origins)}")
+        before = lineage_bests(ranked)
         retime(origins)
-        if distinct(ranked)[0].cost >= best_before * (1 - LOCAL_GAIN):
+        if strategy.follows_lineages(problem):  # each lineage descends while it gets cheaper
+            after = lineage_bests(ranked)
+            improving = {name for name in (lineage(c.label) for c in origins)
+                         if after[name] < before[name] * (1 - LOCAL_GAIN)}
+            if not improving:
+                break
+        elif distinct(ranked)[0].cost >= best_before * (1 - LOCAL_GAIN):
             break  # nothing much cheaper: the search has settled
     def hop(first: int, last: int, of: str) -> None:
         """Hops ``first .. last - 1`` from the cheapest optimum; a cheaper landing is retimed."""
@@ -1022,12 +1109,55 @@ def _budget_rounds(problem, strategy: Strategy, refiner: str, begin: float, run,
     return round_
 
 
-def _promising(complete: list[Candidate], most: int) -> list[Candidate]:
-    """The distinct complete paths within ``RANK_RATIO`` of the cheapest, at most ``most``."""
+def lineage(label: str) -> str:
+    """The start an optimum descends from: its label before any retiming or hop."""
+    return label.split(" warped ")[0].split(" hop ")[0]
+
+
+def lineage_bests(optima: Sequence[Candidate]) -> dict[str, float]:
+    """The cheapest cost of every :func:`lineage` among ``optima``."""
+    out: dict[str, float] = {}
+    for c in optima:
+        name = lineage(c.label)
+        out[name] = min(out.get(name, math.inf), c.cost)
+    return out
+
+
+def local_origins(optima: Sequence[Candidate], retimed: set[str], most: int,
+                  lineages: bool) -> list[Candidate]:
+    """A local search round's origins: the ``most`` cheapest of ``optima`` (cheapest first)
+    not retimed yet; with ``lineages``, at most one per :func:`lineage` (its cheapest not
+    retimed yet), so that one start's descendants do not crowd out the other starts'."""
+    out: list[Candidate] = []
+    seen: set[str] = set()
+    for c in optima:
+        if c.label in retimed or (lineages and lineage(c.label) in seen):
+            continue
+        out.append(c)
+        seen.add(lineage(c.label))
+        if len(out) == most:
+            break
+    return out
+
+
+def _promising(complete: list[Candidate], most: int, lineages: bool = False) -> list[Candidate]:
+    """The distinct complete paths within ``RANK_RATIO`` of the cheapest, at most ``most``;
+    with ``lineages``, taken in turns from each :func:`lineage` (every lineage's cheapest
+    first, then every one's second, ...), so that one start's retimings do not fill every
+    place."""
     if not complete:
         return []
     kept = distinct(complete)
-    return [c for c in kept if c.cost <= RANK_RATIO * kept[0].cost][:most]
+    kept = [c for c in kept if c.cost <= RANK_RATIO * kept[0].cost]
+    if lineages:
+        turn: dict[str, int] = {}
+        place = {}
+        for c in kept:
+            name = lineage(c.label)
+            place[c.label] = turn.get(name, 0)
+            turn[name] = place[c.label] + 1
+        kept = sorted(kept, key=lambda c: place[c.label])  # stable: cheapest first per turn
+    return kept[:most]
 
 
 def _complete(result, knots) -> bool:

@@ -51,7 +51,8 @@ def test_pumping_starts_come_after_the_perturbed_ones_and_seed_from_the_rollout(
     problem = SwingUpProblem(default_params(3), duration=6.0)
     strategy = Strategy(pumping_starts=True)
     assert strategy.starts_for(problem) == 14 + 16
-    assert Strategy().starts_for(problem) == 14  # off by default
+    assert Strategy().starts_for(problem) == 30  # on by default for more than two links
+    assert Strategy(pumping_starts=False).starts_for(problem) == 14
     starts = strategy.starts(problem, 0, 30)
     assert all(s.pump is None for s in starts[:14])
     pumped = starts[14:]

@@ -18,6 +18,7 @@ from drake_acrobot.strategy import (
     QUICK,
     RANK_RATIO,
     Strategy,
+    _stage_name,
     initial_guess,
     knot_schedule,
     seed_guesses,
@@ -247,6 +248,84 @@ def test_local_search_retimes_the_cheapest_and_keeps_a_cheaper_find(monkeypatch)
     assert all(c[2] == 41 and c[5] for c in script.calls if "warped" in c[0])
 
 
+def test_local_search_by_lineage_takes_one_origin_per_start():
+    from types import SimpleNamespace
+
+    from drake_acrobot.strategy import Candidate, lineage, local_origins
+
+    def optimum(label, cost, order):
+        return Candidate(label, order, (SimpleNamespace(cost=cost),))
+
+    optima = [optimum("start 2 warped -0.3 x 1", 50.0, 3), optimum("start 2", 60.0, 1),
+              optimum("start 2 warped +0.3 x 1", 61.0, 4), optimum("start 5", 70.0, 2),
+              optimum("start 7, elbow +1 turn hop 3", 80.0, 5)]
+    assert lineage("start 7, elbow +1 turn hop 3 warped +0.3 x 2") == "start 7, elbow +1 turn"
+    retimed = {"start 2"}
+    assert [c.label for c in local_origins(optima, retimed, 3, False)] == [
+        "start 2 warped -0.3 x 1", "start 2 warped +0.3 x 1", "start 5"]
+    assert [c.label for c in local_origins(optima, retimed, 3, True)] == [
+        "start 2 warped -0.3 x 1", "start 5", "start 7, elbow +1 turn hop 3"]
+    assert local_origins(optima, set(), 1, True)[0].label == "start 2 warped -0.3 x 1"
+    # the ranking mesh's places, too, go round the lineages (within RANK_RATIO of the cheapest)
+    from drake_acrobot.strategy import _promising
+    assert [c.label for c in _promising(optima, 3, lineages=False)] == [
+        "start 2 warped -0.3 x 1", "start 2", "start 2 warped +0.3 x 1"]
+    assert [c.label for c in _promising(optima, 3, lineages=True)] == [
+        "start 2 warped -0.3 x 1", "start 5", "start 7, elbow +1 turn hop 3"]
+    assert [c.label for c in _promising(optima, 9, lineages=True)][3:] == [
+        "start 2", "start 2 warped +0.3 x 1"]
+
+
+def test_each_lineage_descends_while_it_gets_cheaper(monkeypatch):
+    # start 1 is cheapest but its retimings gain nothing; start 2 is dear, but its retimings
+    # descend (100 -> 70 -> 50): followed by lineage, lost to the global rule
+    table = {1: full_path(60.0), 2: full_path(100.0)}
+    costs = {"start 1": 59.9, "start 2": 70.0, "start 2 warped -0.3 x 1": 50.0}
+
+    def rule(label, stage, knots, limited):
+        if "warped" in label:
+            origin, _, amount = label.rpartition(" warped ")
+            return costs.get(origin, 99.0) if amount == "-0.3 x 1" else 99.0
+        return by_start(table)(label, stage, knots, limited)
+
+    def plan(lineages):
+        Script(monkeypatch, rule)
+        return plan_swingup(PROBLEM, solver="snopt", strategy=Strategy(
+            seed_starts=2, local_rounds=3, local_optima=2, warps=((-0.3, 1), (0.3, 1)),
+            local_lineages=lineages, **SCRIPTED))
+
+    assert plan(False).cost == 59.9  # round 1 found nothing 1 % cheaper than 60: it stopped
+    followed = plan(True)
+    assert followed.cost == 50.0
+    assert followed.optima[0]["found_by"] == "start 2 warped -0.3 x 1 warped -0.3 x 1"
+
+
+def test_a_free_duration_is_held_at_the_longest_until_the_last_stage(monkeypatch):
+    free = SwingUpProblem(default_params(2), knots=41, duration=None, min_duration=2.0,
+                          max_duration=6.0)
+    strategy = Strategy(hold_longest=True, continuations=((None, 1.0),))
+    longest, middle = strategy.starts(free, 0, 1)[0], strategy.starts(free, 2, 1)[0]
+    assert (longest.duration, middle.duration) == (6.0, 4.0)
+    held = strategy.search_path(free, longest)
+    assert [s.hold_duration for s in held] == [True] * 3 + [False]  # 11, 21, 41; at the limit
+    assert "T held" in _stage_name(held[0])
+    assert not any(s.hold_duration for s in strategy.search_path(free, middle))
+    assert not any(s.hold_duration for s in Strategy().search_path(free, longest))
+    assert not any(s.hold_duration for s in strategy.search_path(PROBLEM, Start(0)))
+    durations = []
+
+    def solve(problem, knots, guess, solver, *args, **kwargs):
+        durations.append(problem.duration)
+        t = np.linspace(0.0, problem.duration or 5.0, knots)
+        x = np.zeros((knots, 4))
+        return StageReport("refine", "x", knots, solver, "numpy", True, "scripted", 1.0, 0.0,
+                           None, 0, (t, x, np.zeros((knots, 1))))
+
+    monkeypatch.setattr(strategy_module, "_solve", solve)
+    strategy_module.run_path(free, longest, held, strategy, "ipopt")
+    assert durations == [6.0, 6.0, 6.0, None]  # held at the start's, then free
+
+
 def test_only_promising_optima_are_ranked(monkeypatch):
     # ranking mesh scripted: an optimum's ranked cost is its uniform cost minus 1
     table = {j: full_path(cost) for j, cost in enumerate((50.0, 90.0, 99.0, 101.0, 400.0), 1)}
@@ -334,6 +413,7 @@ def test_quick_is_a_smaller_strategy():
                                                    "mesh_tolerance"),
     (dict(mesh_rounds=0), "mesh_rounds"), (dict(retry_starts=-1), "retry_starts"),
     (dict(retry_at_limits=1), "retry_at_limits"), (dict(pumping_starts="yes"), "pumping_starts"),
+    (dict(local_lineages=0), "local_lineages"),
     (dict(refiner="cplex"), "refiner"), (dict(continuations=((None, 2.0),)), "ending with 1.0"),
     (dict(continuations=((0.5, 1.0),)), "continuations"), (dict(continuations=()), "continu"),
     (dict(continuations=(None, 1.0)), "tuples of effort scales"),
@@ -403,10 +483,18 @@ def test_a_free_duration_spreads_the_starts_over_its_interval():
 def test_longer_chains_wind_every_further_elbow_both_ways():
     three = SwingUpProblem(default_params(3), knots=41)
     strategy = Strategy()
-    # the first elbow's starts: 6 for 2 links, 10 for more (Strategy.first_elbow_starts)
-    assert strategy.starts_for(PROBLEM) == 6 and strategy.starts_for(three) == 14
-    assert strategy.starts_for(SwingUpProblem(default_params(4), knots=41)) == 18
-    assert Strategy(seed_starts=3).starts_for(three) == 7
+    # the first elbow's starts: 6 for 2 links, 10 for more (Strategy.first_elbow_starts);
+    # for more, 16 pumping starts too (4 sign patterns x 2 blends x 2 windings)
+    assert strategy.starts_for(PROBLEM) == 6 and strategy.starts_for(three) == 14 + 16
+    assert strategy.starts_for(SwingUpProblem(default_params(4), knots=41)) == 18 + 16
+    assert Strategy(seed_starts=3, pumping_starts=False).starts_for(three) == 7
+    assert Strategy(pumping_starts=True).starts_for(PROBLEM) == 6 + 8
+    # more links also rank more, retime one optimum from each of three starts
+    assert [(s.rank_candidates_for(p), s.local_optima_for(p), s.follows_lineages(p))
+            for s in (strategy, Strategy(rank_candidates=5, local_optima=1,
+                                         local_lineages=False))
+            for p in (PROBLEM, three)] == [(4, 2, False), (8, 3, True), (5, 1, False),
+                                           (5, 1, False)]
     # three effort-limit continuations for 2 links, the first only for more
     assert strategy.continuations_for(PROBLEM) == ((None, 1.0), (2.0, 1.0), (3.0, 1.0))
     assert strategy.continuations_for(three) == ((None, 1.0),)
@@ -424,7 +512,7 @@ def test_longer_chains_wind_every_further_elbow_both_ways():
     assert np.isclose(guess.value(2.0).ravel()[2] - line.value(2.0).ravel()[2], -2 * np.pi)
     assert np.allclose(guess.value(2.0).ravel()[:2], line.value(2.0).ravel()[:2])
     # the retry round goes on with the first elbow's starts
-    assert [s.joint for s in strategy.starts(three, 14, 3)] == [1, 1, 1]
+    assert [s.joint for s in strategy.starts(three, 30, 3)] == [1, 1, 1]
     assert {(s.joint, s.winding) for s in strategy.starts(PROBLEM, 0, 10)} == {(1, 0), (1, 1)}
 
 
