@@ -32,12 +32,14 @@ point-mass chains).
     python benchmarks/quality.py --random 20 --only random   # about 100 minutes on 2 cores
     python benchmarks/quality.py --random 20 --only random --rows 9 12   # two of them
     python benchmarks/quality.py --only default --links 3
+    python benchmarks/quality.py --only default --links 3 --no-deep   # stored references only
     python benchmarks/quality.py --only chains --chains drake_acrobot dfki_acrobot chain_4link
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import statistics
 import time
 from dataclasses import replace
@@ -161,6 +163,9 @@ def main(argv=None) -> int:
                         choices=["drake_acrobot", "dfki_acrobot", "chain_4link", "chain_5link"])
     parser.add_argument("--only", choices=["default", "random", "chains"],
                         help="only these rows")
+    parser.add_argument("--no-deep", action="store_true",
+                        help="no deep search: the best known is the stored reference's "
+                             "(benchmarks/reference/) and the default's own")
     parser.add_argument("--rows", type=int, nargs="+",
                         help="of the random acrobots, only these (1-based)")
     args = parser.parse_args(argv)
@@ -183,14 +188,15 @@ def main(argv=None) -> int:
         plan = plan_swingup(problem)
         wall = time.perf_counter() - begin
         begin = time.perf_counter()
-        deep = plan_swingup(problem, strategy=DEEP)
+        deep = None if args.no_deep else plan_swingup(problem, strategy=DEEP)
         deep_wall = time.perf_counter() - begin
-        if not (plan.success and deep.success):
+        if not (plan.success and (deep is None or deep.success)):
             print(f"{name:<44} {problem.knots:>5} | default {plan.status[:40]} / deep "
-                  f"{deep.status[:40]}", flush=True)
+                  f"{'not run' if deep is None else deep.status[:40]}", flush=True)
             continue
         ours, ours_err = accurate_cost(problem, plan)
-        ref, ref_err = accurate_cost(problem, deep)
+        ref, ref_err = (math.nan, math.nan) if deep is None else accurate_cost(problem, deep)
+        ref_T = math.nan if deep is None else deep.duration_s
         known = best_known(problem, name, bests)
         accurate_refs = [c for c, err in ((ours, ours_err), (ref, ref_err)) if err <= ACCURATE]
         best = min((c for c in (*accurate_refs, known) if np.isfinite(c)), default=float("nan"))
@@ -200,7 +206,7 @@ def main(argv=None) -> int:
             ratios.append(ratio)
         print(f"{name:<44} {problem.knots:>5} | {plan.duration_s:>5.2f} {plan.effort:>8.3f} "
               f"{plan.knot_integration_error:>7.1e} {wall:>6.1f} | {ours:>8.3f} {ours_err:>7.1e} "
-              f"| {ref:>8.3f} {deep.duration_s:>5.2f} {ref_err:>7.1e} {deep_wall:>6.1f} | "
+              f"| {ref:>8.3f} {ref_T:>5.2f} {ref_err:>7.1e} {deep_wall:>6.1f} | "
               f"{known:>8.3f} | {ratio:>6.3f} {'yes' if ratio <= 1.01 else 'NO'}", flush=True)
     if ratios:
         within = sum(r <= 1.01 for r in ratios)
