@@ -6,7 +6,8 @@ single guess they often end infeasible or in an optimum several times too expens
 strategy, every step of it data (:mod:`drake_acrobot.stages`):
 
 1. *search*: every :class:`Start` (the straight line and smooth perturbations of it, some
-   turning the elbow a revolution out and back) runs the path
+   turning the elbow a revolution out and back; with more than two links also energy-pumping
+   rollouts, :mod:`drake_acrobot.pumping`) runs the path
    ``Seed(11 knots, IPOPT) -> Refine(21) -> ... -> Refine(the problem's knots)`` once per
    effort-limit continuation (:meth:`Strategy.continuations_for`: for 2 links from no limit,
    from 2x and from 3x the limits, each down to the chain's own; for more from no limit),
@@ -20,7 +21,10 @@ strategy, every step of it data (:mod:`drake_acrobot.stages`):
 2. *local search*: the cheapest distinct optima are retimed (:class:`Warp`: the same swings,
    earlier or later) and re-solved on the problem's grid, for a few rounds while that finds
    cheaper ones: optima of this problem differ largely in the timing of the same motion, and
-   a retimed optimum often falls into a cheaper basin that no start reaches. Optionally
+   a retimed optimum often falls into a cheaper basin that no start reaches (with more than
+   two links by lineage: each round retimes one optimum from each of several starts, and each
+   goes on while it gets cheaper, since a start's first optimum says little about where its
+   retimings lead). Optionally
    (``Strategy.hops``, off by default) basin hopping follows: the cheapest optimum is shaken
    (:class:`Hop`) and re-solved, a batch at a time, and whenever a hop lands cheaper it
    becomes the one shaken (and is retimed once). With a time budget (``Strategy.budget_s``,
