@@ -1135,12 +1135,12 @@ def local_origins(optima: Sequence[Candidate], retimed: set[str], most: int,
     out: list[Candidate] = []
     seen: set[str] = set()
     for c in optima:
+        if len(out) >= most:
+            break
         if c.label in retimed or (lineages and lineage(c.label) in seen):
             continue
         out.append(c)
         seen.add(lineage(c.label))
-        if len(out) == most:
-            break
     return out
 
 

@@ -266,6 +266,7 @@ def test_local_search_by_lineage_takes_one_origin_per_start():
     assert [c.label for c in local_origins(optima, retimed, 3, True)] == [
         "start 2 warped -0.3 x 1", "start 5", "start 7, elbow +1 turn hop 3"]
     assert local_origins(optima, set(), 1, True)[0].label == "start 2 warped -0.3 x 1"
+    assert local_origins(optima, set(), 0, True) == []  # local_optima=0: no origin
     # the ranking mesh's places, too, go round the lineages (within RANK_RATIO of the cheapest)
     from drake_acrobot.strategy import _promising
     assert [c.label for c in _promising(optima, 3, lineages=False)] == [
