@@ -760,10 +760,7 @@ def _mesh(problem, samples, stage: Mesh, strategy: Strategy, label):
     current = samples
     errors = knot_integration_errors(p, *current)
     best = (float(np.max(errors)), current, None)
-    fixed = problem
-    if problem.duration is None:
-        fixed = replace(problem, duration=float(current[0][-1]), min_duration=None,
-                        max_duration=None)
+    fixed = with_duration(problem, float(current[0][-1]))
     reports = []
     for _ in range(stage.rounds):
         if np.max(errors) <= stage.tolerance:
@@ -814,9 +811,8 @@ def _final(problem, samples, stage: Final, strategy: Strategy, solver, label):
     t = np.asarray(samples[0], dtype=float)
     steps = np.diff(t)
     times = None if np.allclose(steps, steps[0], rtol=1e-9, atol=0) else t
-    if times is not None and problem.duration is None:
-        problem = replace(problem, duration=float(times[-1]), min_duration=None,
-                          max_duration=None)
+    if times is not None:
+        problem = with_duration(problem, float(times[-1]))
     x_traj, u_traj = hermite_trajectories(problem.params, *samples)
     solution = solve_on_plant(problem, stage.solver or solver, x_traj, u_traj, stage="final",
                               times=times, max_iterations=stage.max_iterations,
