@@ -309,50 +309,38 @@ class Strategy:
         (docs/benchmarks.md): 2 links, 6 starts x 3 continuations keep every plan that 10 x 3
         find on the default problems and random acrobots 8 and 18, in 0.6 times the time;
         3 links, 6 end at 60.72, 10 at 56.45."""
-        if self.seed_starts is not None:
-            return self.seed_starts
-        return 6 if problem.params.n_links <= 2 else 10
-
-    @staticmethod
-    def _longer_chain_rule(value: bool | None, problem) -> bool:
-        """``value``, or by default (None) whether the chain has more than two links."""
-        return problem.params.n_links > 2 if value is None else value
+        return _by_links(self.seed_starts, problem, 6, 10)
 
     def pumps(self, problem) -> bool:
         """``pumping_starts``, or by default for more than two links. Measured
         (docs/benchmarks.md, stop 27): 3 links, 6 s, the pumping starts' optima descend to
         39.9 where the default's other starts end at 65.9; 2 links stay at their best known
         without them (and would run 24 paths more)."""
-        return self._longer_chain_rule(self.pumping_starts, problem)
+        return _by_links(self.pumping_starts, problem, False, True)
 
     def follows_lineages(self, problem) -> bool:
         """``local_lineages``, or by default for more than two links (with the pumping
         starts: 3 links, 4 s, their optima crowd out the start whose retimings descend to
         the default's 56.45 otherwise)."""
-        return self._longer_chain_rule(self.local_lineages, problem)
+        return _by_links(self.local_lineages, problem, False, True)
 
     def rank_candidates_for(self, problem) -> int:
         """``rank_candidates``, or by default 4 for 2 links and 8 for more (measured, 4 links,
         4 s: with the pumping starts, 4 places went to other optima and the default's 81.39
         came from a start 5th by its uniform cost; with 8, 81.39 again)."""
-        if self.rank_candidates is not None:
-            return self.rank_candidates
-        return 4 if problem.params.n_links <= 2 else 8
+        return _by_links(self.rank_candidates, problem, 4, 8)
 
     def local_optima_for(self, problem) -> int:
         """``local_optima``, or by default 2 for 2 links and 3 for more (the pumping starts'
         two lineages and the one a perturbed start descends from)."""
-        if self.local_optima is not None:
-            return self.local_optima
-        return 2 if problem.params.n_links <= 2 else 3
+        return _by_links(self.local_optima, problem, 2, 3)
 
     def continuations_for(self, problem) -> tuple[tuple[float | None, ...], ...]:
         """``continuations``, or by default: for 2 links, from no limit, from 2x and from 3x
         the limits (``MULTI_CONTINUATIONS``); for more, from no limit only. Measured
         (docs/benchmarks.md): 3 links, the three end at the same 56.45 in 1.8 times the time."""
-        if self.continuations is not None:
-            return self.continuations
-        return MULTI_CONTINUATIONS if problem.params.n_links <= 2 else MULTI_CONTINUATIONS[:1]
+        return _by_links(self.continuations, problem, MULTI_CONTINUATIONS,
+                         MULTI_CONTINUATIONS[:1])
 
     def starts_for(self, problem) -> int:
         """The first round's starts: :meth:`first_elbow_starts`, plus two per
@@ -374,9 +362,7 @@ class Strategy:
     def seed_iterations_for(self, problem) -> int:
         """IPOPT's cap per seed of ``problem`` (see docs/benchmarks.md for the measurements):
         150 for 2 links, 200 for more."""
-        if self.seed_max_iterations is not None:
-            return self.seed_max_iterations
-        return 150 if problem.params.n_links <= 2 else 200
+        return _by_links(self.seed_max_iterations, problem, 150, 200)
 
     def refiner_for(self, problem, available: Sequence[str], fallback: str) -> str:
         """The refinements' solver: ``refiner`` if set, else IPOPT (``fallback``, the final
@@ -424,7 +410,7 @@ class Strategy:
     def holds_duration(self, problem, start: Start | None) -> bool:
         """Whether ``start``'s path holds a free duration at the start's until its last
         stage: ``hold_longest``, a free duration, and the start at its longest."""
-        return (self._longer_chain_rule(self.hold_longest, problem)
+        return (_by_links(self.hold_longest, problem, False, True)
                 and problem.duration is None and start is not None
                 and start.duration == problem.max_duration)
 
@@ -535,8 +521,7 @@ class Strategy:
                 f"local search {self.local_rounds} "
                 f"round(s) x {self.local_optima_for(problem)} optima"
                 f"{' (one per start)' if self.follows_lineages(problem) else ''} x "
-                f"{len(self.warps)} "
-                f"retimings x "
+                f"{len(self.warps)} retimings x "
                 f"[{names(self.local_path(problem))}], ranked alike; "
                 f"{f'{self.hops} hops from the cheapest, ranked alike; ' if self.hops else ''}"
                 f"{self._describe_budget()}"
@@ -552,6 +537,14 @@ class Strategy:
     def local_path(self, problem) -> tuple:
         """The stages of a retimed optimum: a Refine on the problem's grid."""
         return (Refine(problem.knots, None, None, self.tolerance, 1.0),)
+
+
+def _by_links(value, problem, two, more):
+    """``value`` where the strategy sets it, else the default rule: ``two`` for a chain of
+    two links, ``more`` for a longer one."""
+    if value is not None:
+        return value
+    return two if problem.params.n_links <= 2 else more
 
 
 def _stage_name(stage) -> str:
@@ -1029,6 +1022,7 @@ def search(problem, strategy: Strategy, refiner: str, pool: Executor,
         run([(problem, (c.uniform_samples, w, None), local, strategy, refiner, None)
              for c, w in warps], [w.label for _, w in warps])
 
+    lineages = strategy.follows_lineages(problem)
     improving: set[str] | None = None  # with lineages: those the last round made cheaper
     for round_ in range(strategy.local_rounds):
         if not ranked:
@@ -1037,15 +1031,15 @@ def search(problem, strategy: Strategy, refiner: str, pool: Executor,
         candidates = [c for c in distinct(ranked)
                       if improving is None or lineage(c.label) in improving]  # lineages only
         origins = local_origins(candidates, retimed, strategy.local_optima_for(problem),
-                                strategy.follows_lineages(problem))
+                                lineages)
         if not origins:
             break
         if say is not None:
             say(f"local search, round {round_ + 1}: {len(origins) * len(strategy.warps)} "
                 f"retimings of {', '.join(f'{c.label} ({c.cost:.4g})' for c in origins)}")
-        before = lineage_bests(ranked)
+        before = lineage_bests(ranked) if lineages else {}
         retime(origins)
-        if strategy.follows_lineages(problem):  # each lineage descends while it gets cheaper
+        if lineages:  # each lineage descends while it gets cheaper
             after = lineage_bests(ranked)
             improving = {name for name in (lineage(c.label) for c in origins)
                          if after[name] < before[name] * (1 - LOCAL_GAIN)}
