@@ -1,0 +1,111 @@
+"""Seed spread: how much a strategy's plan depends on the draw of its perturbed starts.
+
+Every perturbed start's guess is a random draw (``Strategy.seed``); the plan the search ends
+in can depend on which draws it gets, so one seed's plan says little about a strategy. For
+one problem, in one run, each strategy variant (``--variant`` NAME=EXPR, EXPR a ``Strategy``
+expression; ``default`` first unless ``--no-default``) plans with every ``--seeds`` seed.
+Per plan: its accurate cost (re-solved on a grid 8 times finer, every segment within 1e-3:
+``quality.accurate_cost``), wall time and the start that found it; per variant: the median,
+best and worst accurate cost, their ratios to the best known (the stored reference,
+``benchmarks/reference/``, or the runs' own cheapest), how many seeds land within 1 % of it,
+and the median wall time.
+
+    python benchmarks/seed_spread.py --problem 3-link 4 --seeds 0 1 2 3
+    python benchmarks/seed_spread.py --problem chain chain_4link --seeds 0 1 2 3 \\
+        --variant rank16="Strategy(rank_candidates=16)"
+
+Seed 0 is the package's default; the others are the same strategy drawing other
+perturbations (the pumping starts, the straight line and the windings do not depend on it).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import statistics
+import time
+from dataclasses import replace
+
+from quality import ACCURATE, accurate_cost, chain_problem, problems, stored_cost
+
+from drake_acrobot import strategy as strategies
+from drake_acrobot.strategy import DEFAULT_STRATEGY, Strategy
+from drake_acrobot.swingup import plan_swingup
+
+DURATIONS = {"4": 0, "6": 1, "free": 2}
+
+
+def problem_named(words: list[str], seed: int):
+    """(name, problem): ``2-link|3-link [4|6|free]``, ``random K``, ``chain NAME``."""
+    kind, rest = words[0], words[1:]
+    if kind in ("2-link", "3-link"):
+        return problems(int(kind[0]), 0, seed)[DURATIONS[(rest or ["4"])[0]]]
+    if kind == "random" and rest:
+        return problems(2, int(rest[0]), seed)[3 + int(rest[0]) - 1]
+    if kind == "chain" and rest:
+        return f"chain {rest[0]}", chain_problem(rest[0])
+    raise SystemExit(f"seed_spread.py: error: unknown problem {' '.join(words)!r}")
+
+
+def variant(text: str) -> tuple[str, Strategy]:
+    """``NAME=EXPR`` -> (NAME, the strategy EXPR evaluates to, over drake_acrobot.strategy)."""
+    name, sep, expr = text.partition("=")
+    if not sep:
+        raise SystemExit(f"seed_spread.py: error: --variant wants NAME=EXPR, got {text!r}")
+    made = eval(expr, {"replace": replace, **vars(strategies)})  # a benchmark's own input
+    if not isinstance(made, Strategy):
+        raise SystemExit(f"seed_spread.py: error: {expr!r} is not a Strategy")
+    return name, made
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--problem", nargs="+", default=["3-link", "4"],
+                        help="2-link|3-link [4|6|free] | random K | chain NAME")
+    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3])
+    parser.add_argument("--variant", action="append", default=[],
+                        help="NAME=EXPR, a Strategy expression (repeatable)")
+    parser.add_argument("--no-default", action="store_true",
+                        help="only the variants (the default's costs are known)")
+    parser.add_argument("--random-seed", type=int, default=7, help="quality.py's acrobots")
+    args = parser.parse_args(argv)
+    name, problem = problem_named(args.problem, args.random_seed)
+    variants = [*([] if args.no_default else [("default", DEFAULT_STRATEGY)]),
+                *(variant(v) for v in args.variant)]
+    print(f"# {name}: {problem.knots} knots; seeds {args.seeds}")
+    print(f"{'variant':<12} {'seed':>4} | {'effort':>8} {'acc':>8} {'acc err':>7} "
+          f"{'wall s':>6} | found by")
+    runs: dict[str, list[tuple[float, float]]] = {}
+    for label, base in variants:
+        for seed in args.seeds:
+            begin = time.perf_counter()
+            plan = plan_swingup(problem, strategy=replace(base, seed=seed))
+            wall = time.perf_counter() - begin
+            acc, err = accurate_cost(problem, plan) if plan.success else (math.nan, math.nan)
+            found = next((o["found_by"] for o in plan.optima if o["chosen"]), plan.status[:60])
+            runs.setdefault(label, []).append((acc if err <= ACCURATE else math.nan, wall))
+            print(f"{label:<12} {seed:>4} | {plan.effort:>8.3f} {acc:>8.3f} {err:>7.1e} "
+                  f"{wall:>6.1f} | {found}", flush=True)
+    costs = [c for rows in runs.values() for c, _ in rows if math.isfinite(c)]
+    known = [c for c in (stored_cost(problem, name), *costs) if math.isfinite(c)]
+    if not known:
+        print("# no accurate plan: nothing to compare")
+        return 0
+    best = min(known)
+    print(f"# best known {best:.3f}")
+    for label, rows in runs.items():
+        finite = [c for c, _ in rows if math.isfinite(c)]
+        wall = statistics.median(w for _, w in rows)
+        if not finite:
+            print(f"# {label}: no accurate plan; median wall {wall:.1f} s")
+            continue
+        within = sum(c <= 1.01 * best for c in finite)
+        print(f"# {label}: median {statistics.median(finite):.3f} "
+              f"(ratio {statistics.median(finite) / best:.3f}), best {min(finite):.3f} "
+              f"({min(finite) / best:.3f}), worst {max(finite):.3f} ({max(finite) / best:.3f}); "
+              f"within 1 %: {within}/{len(rows)}; median wall {wall:.1f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
