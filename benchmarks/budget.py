@@ -24,34 +24,25 @@ import math
 import time
 from dataclasses import replace
 
-from quality import ACCURATE, accurate_cost, chain_problem, problems, stored_cost
+from quality import ACCURATE, accurate_cost, problem_named, stored_cost
 
 from drake_acrobot.strategy import DEFAULT_STRATEGY
 from drake_acrobot.swingup import plan_swingup
 
 
-def problem_named(kind: str, which: str | None, seed: int):
-    """(name, problem): ``2-link`` / ``3-link`` (4 s), ``random K`` (quality.py's random
-    acrobot K, its seed ``seed``), ``chain NAME``."""
-    if kind in ("2-link", "3-link"):
-        return problems(int(kind[0]), 0, seed)[0]
-    if kind == "random":
-        return problems(2, int(which), seed)[3 + int(which) - 1]
-    if kind == "chain":
-        return f"chain {which}", chain_problem(which)
-    raise SystemExit(f"budget.py: error: unknown problem {kind!r}")
-
-
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--problem", nargs="+", default=["3-link"],
-                        help="2-link | 3-link | random K | chain NAME")
+                        help="2-link|3-link [4|6|free] | random K | chain NAME")
     parser.add_argument("--budgets", type=float, nargs="+", default=[240.0],
                         help="time budgets, s (the default plan, budget 0, runs first)")
     parser.add_argument("--best", type=float, help="a best-known accurate cost to compare with")
     parser.add_argument("--seed", type=int, default=7, help="quality.py's random acrobots")
     args = parser.parse_args(argv)
-    name, problem = problem_named(args.problem[0], (args.problem[1:] or [None])[0], args.seed)
+    try:
+        name, problem = problem_named(args.problem, args.seed)
+    except ValueError as error:
+        parser.error(str(error))
     print(f"# {name}: {problem.knots} knots, T = {problem.duration} s")
     print(f"{'budget s':>8} | {'effort':>8} {'acc':>8} {'acc err':>7} {'wall s':>6} "
           f"{'rounds':>6} | found by")

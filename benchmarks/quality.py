@@ -154,6 +154,24 @@ def problems(links: int, random: int, seed: int, chains=()):
     return rows
 
 
+DURATIONS = {"4": 0, "6": 1, "free": 2}
+"""The note's acrobots' rows of :func:`problems` by duration."""
+
+
+def problem_named(words: list[str], seed: int):
+    """(name, problem) of one row named on a command line: ``2-link|3-link [4|6|free]``
+    (4 s if no duration), ``random K`` (the random acrobot K of ``seed``), ``chain NAME``;
+    ValueError if there is none."""
+    kind, rest = words[0], words[1:]
+    if kind in ("2-link", "3-link") and (rest or ["4"])[0] in DURATIONS:
+        return problems(int(kind[0]), 0, seed)[DURATIONS[(rest or ["4"])[0]]]
+    if kind == "random" and rest and rest[0].isdigit() and int(rest[0]) >= 1:
+        return problems(2, int(rest[0]), seed)[3 + int(rest[0]) - 1]
+    if kind == "chain" and rest:
+        return f"chain {rest[0]}", chain_problem(rest[0])
+    raise ValueError(f"unknown problem {' '.join(words)!r}")
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--links", type=int, default=2)

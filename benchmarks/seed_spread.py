@@ -26,25 +26,11 @@ import statistics
 import time
 from dataclasses import replace
 
-from quality import ACCURATE, accurate_cost, chain_problem, problems, stored_cost
+from quality import ACCURATE, accurate_cost, problem_named, stored_cost
 
 from drake_acrobot import strategy as strategies
 from drake_acrobot.strategy import DEFAULT_STRATEGY, Strategy
 from drake_acrobot.swingup import plan_swingup
-
-DURATIONS = {"4": 0, "6": 1, "free": 2}
-
-
-def problem_named(words: list[str], seed: int):
-    """(name, problem): ``2-link|3-link [4|6|free]``, ``random K``, ``chain NAME``."""
-    kind, rest = words[0], words[1:]
-    if kind in ("2-link", "3-link"):
-        return problems(int(kind[0]), 0, seed)[DURATIONS[(rest or ["4"])[0]]]
-    if kind == "random" and rest:
-        return problems(2, int(rest[0]), seed)[3 + int(rest[0]) - 1]
-    if kind == "chain" and rest:
-        return f"chain {rest[0]}", chain_problem(rest[0])
-    raise SystemExit(f"seed_spread.py: error: unknown problem {' '.join(words)!r}")
 
 
 def variant(text: str) -> tuple[str, Strategy]:
@@ -69,7 +55,10 @@ def main(argv=None) -> int:
                         help="only the variants (the default's costs are known)")
     parser.add_argument("--random-seed", type=int, default=7, help="quality.py's acrobots")
     args = parser.parse_args(argv)
-    name, problem = problem_named(args.problem, args.random_seed)
+    try:
+        name, problem = problem_named(args.problem, args.random_seed)
+    except ValueError as error:
+        parser.error(str(error))
     variants = [*([] if args.no_default else [("default", DEFAULT_STRATEGY)]),
                 *(variant(v) for v in args.variant)]
     print(f"# {name}: {problem.knots} knots; seeds {args.seeds}")
