@@ -163,8 +163,9 @@ def problem_named(words: list[str], seed: int):
     (4 s if no duration), ``random K`` (the random acrobot K of ``seed``), ``chain NAME``;
     ValueError if there is none."""
     kind, rest = words[0], words[1:]
-    if kind in ("2-link", "3-link") and (rest or ["4"])[0] in DURATIONS:
-        return problems(int(kind[0]), 0, seed)[DURATIONS[(rest or ["4"])[0]]]
+    duration = rest[0] if rest else "4"
+    if kind in ("2-link", "3-link") and duration in DURATIONS:
+        return problems(int(kind[0]), 0, seed)[DURATIONS[duration]]
     if kind == "random" and rest and rest[0].isdigit() and int(rest[0]) >= 1:
         return problems(2, int(rest[0]), seed)[3 + int(rest[0]) - 1]
     if kind == "chain" and rest:
