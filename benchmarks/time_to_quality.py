@@ -30,6 +30,7 @@ Needs the ``bench`` extra (``pip install -e '.[bench]'``; Crocoddyl: the pins in
 from __future__ import annotations
 
 import argparse
+import math
 import statistics
 import sys
 import time
@@ -114,7 +115,8 @@ PEERS = {"casadi": casadi_start, "crocoddyl": crocoddyl_start}
 
 
 def peer_time(name, problem, within, starts, seed):
-    """Run a peer from ``starts`` random guesses; return (total s, hits)."""
+    """Run a peer from ``starts`` random guesses; return (total s, hits, cheapest accurate
+    cost, nan if no start planned)."""
     if name == "crocoddyl":
         from crocoddyl_peer import model_residual
 
@@ -124,7 +126,7 @@ def peer_time(name, problem, within, starts, seed):
             raise SystemExit("crocoddyl: the peer's model disagrees with the package's; "
                              "install the pins of benchmarks/crocoddyl_peer.py")
     rng = np.random.default_rng(seed)
-    total, hits = 0.0, 0
+    total, hits, best = 0.0, 0, float("nan")
     for j in range(starts):
         seconds, plan, note = PEERS[name](problem, random_guess(problem, rng))
         total += seconds
@@ -133,8 +135,21 @@ def peer_time(name, problem, within, starts, seed):
             hermite_trajectories(problem.params, plan.t, plan.x, plan.u)  # finite knots
             cost, _ = accurate_cost(problem, plan)
             hits += cost <= within
+            if cost < best or math.isnan(best):  # a failed re-solve (nan) replaces no cost
+                best = cost
         print(f"{name} start {j + 1}: {seconds:5.2f} s, {note}, accurate {cost:.3f}", flush=True)
-    return total, hits
+    return total, hits, best
+
+
+def ratio(ours: float, peer: float) -> str:
+    """The ratio of two times to quality, saying which side never got there."""
+    if math.isinf(ours) and math.isinf(peer):
+        return "none (neither reaches it)"
+    if math.isinf(peer):
+        return "0 (never)"
+    if math.isinf(ours):
+        return "inf (the package never)"
+    return f"{ours / peer:.2f}"
 
 
 def main(argv=None) -> int:
@@ -172,14 +187,14 @@ def main(argv=None) -> int:
     t_ours = statistics.median(hits_ours) if hits_ours else float("inf")
     summary = [f"# {args.links}-link {label}, target {args.target:g} (within 1 %: "
                f"<= {within:.3f}): package {t_ours:.2f} s ({len(hits_ours)}/{len(ours)} plans "
-               "within)"]
+               f"within; cheapest {min(c for _, c in ours):.3f})"]
     for name in args.peers:
-        total, hits = peer_time(name, problem, within, args.starts, args.seed)
+        total, hits, best = peer_time(name, problem, within, args.starts, args.seed)
         t_peer = total / hits if hits else float("inf")
-        summary.append(f"# {name}: {hits}/{args.starts} starts within, {total:.2f} s in all, "
-                       f"expected {'never' if not hits else f'{t_peer:.2f} s'}; ratio "
-                       f"package/{name} "
-                       f"{'0 (never)' if not hits else f'{t_ours / t_peer:.2f}'}")
+        summary.append(f"# {name}: {hits}/{args.starts} starts within (cheapest {best:.3f}), "
+                       f"{total:.2f} s in all, expected "
+                       f"{'never' if not hits else f'{t_peer:.2f} s'}; ratio package/{name} "
+                       f"{ratio(t_ours, t_peer)}")
     print("\n".join(summary))
     return 0
 
