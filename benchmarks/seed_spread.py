@@ -6,13 +6,14 @@ one problem, in one run, each strategy variant (``--variant`` NAME=EXPR, EXPR a 
 expression; ``default`` first unless ``--no-default``) plans with every ``--seeds`` seed.
 Per plan: its accurate cost (re-solved on a grid 8 times finer, every segment within 1e-3:
 ``quality.accurate_cost``), wall time and the start that found it; per variant: the median,
-best and worst accurate cost, their ratios to the best known (the stored reference,
-``benchmarks/reference/``, or the runs' own cheapest), how many seeds land within 1 % of it,
-and the median wall time.
+best and worst accurate cost, their ratios to the best known (the cheapest of the stored
+reference, ``benchmarks/reference/``, ``--best`` and the runs' own), how many seeds land
+within 1 % of it, and the median wall time.
 
     python benchmarks/seed_spread.py --problem 3-link 4 --seeds 0 1 2 3
     python benchmarks/seed_spread.py --problem chain chain_4link --seeds 0 1 2 3 \\
         --variant rank16="Strategy(rank_candidates=16)"
+    python benchmarks/seed_spread.py --problem random 9 --best 183.452
 
 Seed 0 is the package's default; the others are the same strategy drawing other
 perturbations (the pumping starts, the straight line and the windings do not depend on it).
@@ -54,6 +55,9 @@ def main(argv=None) -> int:
     parser.add_argument("--no-default", action="store_true",
                         help="only the variants (the default's costs are known)")
     parser.add_argument("--random-seed", type=int, default=7, help="quality.py's acrobots")
+    parser.add_argument("--best", type=float, default=math.nan,
+                        help="the best accurate cost known from elsewhere (e.g. a random "
+                        "acrobot's deep reference in docs/benchmarks.md), N^2 m^2 s")
     args = parser.parse_args(argv)
     try:
         name, problem = problem_named(args.problem, args.random_seed)
@@ -76,7 +80,7 @@ def main(argv=None) -> int:
             print(f"{label:<12} {seed:>4} | {plan.effort:>8.3f} {acc:>8.3f} {err:>7.1e} "
                   f"{wall:>6.1f} | {found}", flush=True)
     costs = [c for rows in runs.values() for c, _ in rows if math.isfinite(c)]
-    known = [c for c in (stored_cost(problem, name), *costs) if math.isfinite(c)]
+    known = [c for c in (stored_cost(problem, name), args.best, *costs) if math.isfinite(c)]
     if not known:
         print("# no accurate plan: nothing to compare")
         return 0
