@@ -14,10 +14,10 @@ strategy, every step of it data (:mod:`drake_acrobot.stages`):
    each solve on
    :mod:`drake_acrobot.transcription` warm-started from the last. Paths are independent
    tasks for an executor: a process pool by default, any ``concurrent.futures.Executor`` the
-   caller passes (a Dask client's runs them on a cluster). If none completes, more starts run,
-   with a longer seed budget, and every start again solved at the chain's own effort limits
-   from the seed on (the step from an unlimited optimum down to a tight limit is what fails
-   most).
+   caller passes (a Dask client's runs them on a cluster). If none completes, rounds of more
+   starts run (``Strategy.retry_rounds``, until one completes a path), with a longer seed
+   budget, every start also solved at the chain's own effort limits from the seed on (the
+   step from an unlimited optimum down to a tight limit is what fails most).
 2. *local search*: the cheapest distinct optima are retimed (:class:`Warp`: the same swings,
    earlier or later) and re-solved on the problem's grid, for a few rounds while that finds
    cheaper ones: optima of this problem differ largely in the timing of the same motion, and
@@ -135,12 +135,17 @@ class Strategy:
         path: the search stages of every start, declared (e.g. ``(Seed(11), Refine(21),
             Refine(41))``); None: ``Seed(seed_knots)`` then a :class:`Refine` per grid of
             :func:`knot_schedule` up to the problem's knots.
-        retry_starts, retry_at_limits: if no start completes, a retry round, with
-            ``RETRY_SEED_FACTOR`` times the seed cap: the first round's paths whose seed the
-            cap ended and ``retry_starts`` further starts (on the first continuation); with
+        retry_starts, retry_rounds, retry_at_limits: if no start completes, up to
+            ``retry_rounds`` retry rounds until one completes a path, each with
+            ``RETRY_SEED_FACTOR`` times the seed cap and ``retry_starts`` further starts (on the
+            first continuation), the first also with the first round's paths whose seed the
+            cap ended (measured, docs/benchmarks.md, random acrobot 9 with seed 3: none of the
+            first round's 18 paths nor of one retry's 26 completes, 30 further starts reach its
+            best known 183.45); with
             ``retry_at_limits``, where paths begin at other than the effort limits (a
-            continuation, no declared ``path``), also all the starts (the first round's and the
-            further ones) solved at the chain's own limits from the seed on. Measured
+            continuation, no declared ``path``), also all the starts (in the first retry
+            round the first round's and its own, in later ones their own) solved at the chain's
+            own limits from the seed on. Measured
             (docs/benchmarks.md, random acrobot 20: its unlimited optima need up to 7 times its
             7.1 N*m, and every first-round step from them to the limit ran out of iterations;
             seeded at the limit, 4 of 20 starts complete).
@@ -218,6 +223,7 @@ class Strategy:
     hold_longest: bool | None = None
     path: tuple | None = None
     retry_starts: int = 10
+    retry_rounds: int = 3
     retry_at_limits: bool = True
     local_rounds: int = 2
     local_optima: int | None = None
@@ -240,7 +246,8 @@ class Strategy:
     def __post_init__(self) -> None:
         counts = {"seed_knots": 3, "seed_starts": 1, "refine_max_iterations": 1, "hop_batch": 1,
                   "max_iterations": 1, "mesh_rounds": 1, "rank_mesh_rounds": 1,
-                  "rank_candidates": 1, "polish_candidates": 1, "budget_starts": 1}
+                  "rank_candidates": 1, "polish_candidates": 1, "budget_starts": 1,
+                  "retry_rounds": 1}
         for name, least in counts.items():
             value = getattr(self, name)
             if name in ("seed_starts", "rank_candidates") and value is None:
@@ -564,9 +571,9 @@ DEFAULT_STRATEGY = Strategy()
 """The package's strategy with its default settings."""
 
 QUICK = Strategy(seed_starts=6, continuations=((None, 1.0),), local_rounds=0,
-                 rank_candidates=2, polish_candidates=1, pumping_starts=False)
-"""Fewer starts, one effort-limit continuation, no local search: a good plan sooner, not the
-best one (``--quick``)."""
+                 rank_candidates=2, polish_candidates=1, pumping_starts=False, retry_rounds=1)
+"""Fewer starts, one effort-limit continuation, no local search, one retry round: a good plan
+sooner (or sooner told there is none), not the best one (``--quick``)."""
 
 PLAIN = Strategy(use_seed=False, quadratic_cost=False, mesh_tolerance=None)
 """No strategy: stock ``DirectCollocation`` (its own ``AddRunningCost``), one solve at the
@@ -996,22 +1003,13 @@ def search(problem, strategy: Strategy, refiner: str, pool: Executor,
     paths = strategy.with_continuations(problem, starts)
     complete = run([(problem, s, strategy.search_path(problem, s), strategy, refiner, None)
                     for s in paths], [s.label for s in paths])
-    if not complete and strategy.retry_starts > 0:
-        retry = replace(strategy, seed_max_iterations=math.ceil(
-            RETRY_SEED_FACTOR * strategy.seed_iterations_for(problem)))
-        capped = [s for s in paths if _seed_capped(reports, s.label)]
-        new = retry.starts(problem, strategy.starts_for(problem), strategy.retry_starts)
-        at_limits = strategy.retries_at_limits(problem)
-        more = [replace(s, retry=True) for s in capped + new]
-        if at_limits:
-            more += [replace(s, retry=True, at_limits=True) for s in starts + new]
-        if say is not None:
-            say(f"no start reached {problem.knots} knots; trying {len(more)} more paths "
-                f"({len(capped)} capped seeds again, {len(new)} new starts"
-                f"{', and all at the effort limits' if at_limits else ''}) "
-                f"with seeds capped at {retry.seed_iterations_for(problem)} iterations")
-        run([(problem, s, retry.search_path(problem, s), retry, refiner, None) for s in more],
-            [s.label for s in more])
+    retries = 0
+    while not complete and strategy.retry_starts > 0 and retries < strategy.retry_rounds:
+        complete = _retry(problem, strategy, refiner, run, retries,
+                          starts if retries == 0 else [],
+                          [s for s in paths if _seed_capped(reports, s.label)] if retries == 0
+                          else [], say)
+        retries += 1
     retimed: set[str] = set()
     local = strategy.local_path(problem)
 
@@ -1065,7 +1063,8 @@ def search(problem, strategy: Strategy, refiner: str, pool: Executor,
     for first in range(0, strategy.hops if ranked else 0, strategy.hop_batch):
         hop(first, min(first + strategy.hop_batch, strategy.hops), f"of {strategy.hops}")
     rounds = (0 if strategy.budget_s is None else
-              _budget_rounds(problem, strategy, refiner, begin, run, retime, hop, ranked, say))
+              _budget_rounds(problem, strategy, refiner, begin, run, retime, hop, ranked, say,
+                             max(1, retries)))
     return SearchResult(tuple(reports), tuple(ranked), rounds)
 
 
@@ -1074,13 +1073,38 @@ def _now() -> float:
     return time.monotonic()
 
 
+def _retry(problem, strategy: Strategy, refiner: str, run, round_: int, earlier, capped,
+           say) -> list:
+    """Retry round ``round_`` (0-based): ``retry_starts`` new starts (those after the first
+    round's and the earlier retries'), ``capped`` (paths whose seed hit its cap) again, and with
+    :meth:`Strategy.retries_at_limits` the new starts and ``earlier`` ones at the chain's own
+    limits, every seed with ``RETRY_SEED_FACTOR`` times the cap; returns the complete paths."""
+    retry = replace(strategy, seed_max_iterations=math.ceil(
+        RETRY_SEED_FACTOR * strategy.seed_iterations_for(problem)))
+    first = strategy.starts_for(problem) + round_ * strategy.retry_starts
+    new = retry.starts(problem, first, strategy.retry_starts)
+    at_limits = strategy.retries_at_limits(problem)
+    more = [replace(s, retry=True) for s in capped + new]
+    if at_limits:
+        more += [replace(s, retry=True, at_limits=True) for s in [*earlier, *new]]
+    if say is not None:
+        say(f"no start reached {problem.knots} knots; retry round {round_ + 1} of "
+            f"{strategy.retry_rounds}: {len(more)} more paths ({len(capped)} capped seeds "
+            f"again, starts {first + 1}-{first + len(new)}"
+            f"{', and those at the effort limits' if at_limits else ''}) "
+            f"with seeds capped at {retry.seed_iterations_for(problem)} iterations")
+    return run([(problem, s, retry.search_path(problem, s), retry, refiner, None)
+                for s in more], [s.label for s in more])
+
+
 def _budget_rounds(problem, strategy: Strategy, refiner: str, begin: float, run, retime, hop,
-                   ranked, say) -> int:
+                   ranked, say, retries: int = 1) -> int:
     """Rounds of ``budget_starts`` new starts (:meth:`Strategy.budget_starts_at`, every
     effort-limit continuation of each) and ``hop_batch`` hops from the cheapest optimum, while
     less than ``budget_s`` has passed since ``begin``; a round's new cheapest is retimed.
-    ``ranked``: the search's ranked optima, which ``run`` extends. Returns the rounds run."""
-    first = strategy.starts_for(problem) + strategy.retry_starts
+    ``ranked``: the search's ranked optima, which ``run`` extends; ``retries``: the retry
+    rounds whose starts come first. Returns the rounds run."""
+    first = strategy.starts_for(problem) + retries * strategy.retry_starts
     hops = strategy.hops
     round_ = 0
     while (elapsed := _now() - begin) < strategy.budget_s:

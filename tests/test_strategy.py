@@ -192,7 +192,34 @@ def test_where_paths_begin_at_the_limits_the_retry_reruns_only_capped_seeds(
         seed_starts=2, seed_max_iterations=4, retry_starts=1, local_rounds=0,
         **{**SCRIPTED, **settings}))
     assert script.labels("seed") == ["start 1", "start 2", "start 1 (retry)",
-                                     "start 3 (retry)"]
+                                     "start 3 (retry)",  # then the later rounds' new starts:
+                                     "start 4 (retry)", "start 5 (retry)"]  # no seed again
+
+
+def test_retry_rounds_go_on_with_new_starts_until_one_completes(monkeypatch):
+    def rule(label, stage, knots, limited):
+        if label == "start 5, at the limits (retry)":
+            return 40.0  # the third retry round's new start, at the limits, completes
+        return None if limited else 100.0  # else every step to the limit fails
+
+    script = Script(monkeypatch, rule)
+    plan = plan_swingup(PROBLEM, solver="snopt", strategy=Strategy(
+        seed_starts=2, seed_max_iterations=4, retry_starts=1, retry_rounds=4, local_rounds=0,
+        **SCRIPTED))
+    assert script.labels("seed") == [
+        "start 1", "start 2",
+        "start 3 (retry)", "start 1, at the limits (retry)",  # round 1: as one retry was
+        "start 2, at the limits (retry)", "start 3, at the limits (retry)",
+        "start 4 (retry)", "start 4, at the limits (retry)",  # round 2: its own start only
+        "start 5 (retry)", "start 5, at the limits (retry)"]  # round 3 completes: no round 4
+    assert plan.success and plan.optima[0]["found_by"] == "start 5, at the limits (retry)"
+    # one round only: as before the rounds, the search then gives up
+    script = Script(monkeypatch, rule)
+    plan = plan_swingup(PROBLEM, solver="snopt", strategy=Strategy(
+        seed_starts=2, seed_max_iterations=4, retry_starts=1, retry_rounds=1, local_rounds=0,
+        **SCRIPTED))
+    assert script.labels("seed")[-1] == "start 3, at the limits (retry)"
+    assert not plan.success and plan.status.startswith("no start reached 41 knots")
 
 
 def test_every_start_runs_once_per_effort_limit_continuation(monkeypatch):
@@ -413,6 +440,7 @@ def test_quick_is_a_smaller_strategy():
     (dict(mesh_tolerance=0.0), "mesh_tolerance"), (dict(mesh_tolerance=float("nan")),
                                                    "mesh_tolerance"),
     (dict(mesh_rounds=0), "mesh_rounds"), (dict(retry_starts=-1), "retry_starts"),
+    (dict(retry_rounds=0), "retry_rounds"),
     (dict(retry_at_limits=1), "retry_at_limits"), (dict(pumping_starts="yes"), "pumping_starts"),
     (dict(local_lineages=0), "local_lineages"),
     (dict(refiner="cplex"), "refiner"), (dict(continuations=((None, 2.0),)), "ending with 1.0"),
