@@ -427,7 +427,7 @@ class Strategy:
         return problem.params.limited and self.path is None
 
     def retries_at_limits(self, problem) -> bool:
-        """Whether the retry round also solves every start at the chain's own limits from the
+        """Whether the retry rounds also solve their starts at the chain's own limits from the
         seed on: ``retry_at_limits``, and the paths go through the continuations and begin at
         other than the chain's own limits (else a start ``at_limits`` would run the same
         path)."""
@@ -463,7 +463,7 @@ class Strategy:
     def starts(self, problem, first: int, count: int) -> list[Start]:
         """Starts ``first .. first + count - 1``: ``seed_starts`` winding the first elbow,
         then, with more links, each further elbow's ``elbow_windings`` starts (fixed, then
-        with the duration continuation), then the first elbow's again (the retry round).
+        with the duration continuation), then the first elbow's again (the retry rounds).
         Every other pair of the first elbow's starts has the duration continuation; for a
         free duration, durations spread over its interval instead (the longest first:
         minimum effort usually wants it)."""
@@ -1005,10 +1005,10 @@ def search(problem, strategy: Strategy, refiner: str, pool: Executor,
                     for s in paths], [s.label for s in paths])
     retries = 0
     while not complete and strategy.retry_starts > 0 and retries < strategy.retry_rounds:
-        complete = _retry(problem, strategy, refiner, run, retries,
-                          starts if retries == 0 else [],
-                          [s for s in paths if _seed_capped(reports, s.label)] if retries == 0
-                          else [], say)
+        first = retries == 0  # it also re-runs the first round's capped seeds and starts
+        capped = [s for s in paths if _seed_capped(reports, s.label)] if first else []
+        complete = _retry(problem, strategy, refiner, run, retries, starts if first else [],
+                          capped, say)
         retries += 1
     retimed: set[str] = set()
     local = strategy.local_path(problem)
@@ -1098,7 +1098,7 @@ def _retry(problem, strategy: Strategy, refiner: str, run, round_: int, earlier,
 
 
 def _budget_rounds(problem, strategy: Strategy, refiner: str, begin: float, run, retime, hop,
-                   ranked, say, retries: int = 1) -> int:
+                   ranked, say, retries: int) -> int:
     """Rounds of ``budget_starts`` new starts (:meth:`Strategy.budget_starts_at`, every
     effort-limit continuation of each) and ``hop_batch`` hops from the cheapest optimum, while
     less than ``budget_s`` has passed since ``begin``; a round's new cheapest is retimed.
