@@ -24,7 +24,7 @@ import math
 import time
 from dataclasses import replace
 
-from quality import ACCURATE, accurate_cost, problem_named, stored_cost
+from quality import ACCURATE, accurate_cost, cheapest_known, problem_named
 
 from drake_acrobot.strategy import DEFAULT_STRATEGY
 from drake_acrobot.swingup import plan_swingup
@@ -59,10 +59,8 @@ def main(argv=None) -> int:
         rows.append((budget, acc if err <= ACCURATE else math.nan))
         print(f"{budget:>8g} | {plan.effort:>8.3f} {acc:>8.3f} {err:>7.1e} {wall:>6.1f} "
               f"{rounds:>6} | {found}", flush=True)
-    known = [c for c in (args.best, stored_cost(problem, name), *(c for _, c in rows))
-             if c is not None and math.isfinite(c)]
-    if known:
-        best = min(known)
+    best = cheapest_known(problem, name, args.best, [c for _, c in rows])
+    if math.isfinite(best):
         print(f"# best known {best:.3f}: " + ", ".join(
             f"budget {b:g} s ratio {c / best:.3f}" for b, c in rows))
     return 0

@@ -122,6 +122,15 @@ def best_known(problem, name: str, bests: dict) -> float:
     return stored_cost(fixed, fixed_name)
 
 
+def cheapest_known(problem, name: str, given: float | None, costs) -> float:
+    """The cheapest of row ``name``'s :func:`best_known`, ``given`` (a cost known from
+    elsewhere, or None / nan) and ``costs`` (a run's own accurate costs, nan where none);
+    nan if there is none."""
+    known = [c for c in (best_known(problem, name, {}), given, *costs)
+             if c is not None and math.isfinite(c)]
+    return min(known) if known else float("nan")
+
+
 def chain_problem(name: str) -> SwingUpProblem:
     """The swing-up of a named chain at the package's defaults; ``drake_acrobot``:
     :func:`chains.drake_acrobot_params`."""

@@ -27,7 +27,7 @@ import statistics
 import time
 from dataclasses import replace
 
-from quality import ACCURATE, accurate_cost, problem_named, stored_cost
+from quality import ACCURATE, accurate_cost, cheapest_known, problem_named
 
 from drake_acrobot import strategy as strategies
 from drake_acrobot.strategy import DEFAULT_STRATEGY, Strategy
@@ -79,12 +79,10 @@ def main(argv=None) -> int:
             runs.setdefault(label, []).append((acc if err <= ACCURATE else math.nan, wall))
             print(f"{label:<12} {seed:>4} | {plan.effort:>8.3f} {acc:>8.3f} {err:>7.1e} "
                   f"{wall:>6.1f} | {found}", flush=True)
-    costs = [c for rows in runs.values() for c, _ in rows if math.isfinite(c)]
-    known = [c for c in (stored_cost(problem, name), args.best, *costs) if math.isfinite(c)]
-    if not known:
+    best = cheapest_known(problem, name, args.best, [c for rows in runs.values() for c, _ in rows])
+    if not math.isfinite(best):
         print("# no accurate plan: nothing to compare")
         return 0
-    best = min(known)
     print(f"# best known {best:.3f}")
     for label, rows in runs.items():
         finite = [c for c, _ in rows if math.isfinite(c)]
