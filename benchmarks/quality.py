@@ -14,12 +14,14 @@ For each problem, in one run:
   basin).
 
 The reference cost is the cheapest accurate cost of the two and, where
-``benchmarks/reference/<problem>.csv`` holds the knots of a cheaper optimum found once by a
-longer search (e.g. the 3-link's, by basin hopping), that one re-solved the same way (the
-column ``known``; for a free duration of 2-6 s, also the best known of the same chain at a
-fixed 6 s in the same run, since a plan of it is a plan of the free problem): the best
-known. The ratio is the default plan's accurate cost over it, and "within" says whether it
-is within 1 %.
+``benchmarks/reference/<problem>.csv`` (:func:`reference_path`; ``random_9.csv`` for random
+acrobot 9, its ``# row:`` line naming the whole row, so that another ``--seed``'s acrobot 9
+is not scored against it) holds the knots of a cheaper optimum found once by a longer search
+(e.g. the 3-link's, by basin hopping; ``store_reference.py`` writes them), that one re-solved
+the same way (the column ``known``; for a free duration of 2-6 s, also the best known of
+the same chain at a fixed 6 s in the same run, since a plan of it is a plan of the free
+problem): the best known. The ratio is the default plan's accurate cost over it, and
+"within" says whether it is within 1 %.
 
 Problems: the note's 2-link acrobot at 4 s and 6 s and with a free duration of 2-6 s, the
 same three for the 3-link (``--links 3``), longer point-mass chains at 4 s (``--links N``),
@@ -70,11 +72,34 @@ def accurate_cost(problem, plan) -> tuple[float, float]:
 REFERENCE = Path(__file__).parent / "reference"
 
 
+def reference_path(name: str) -> Path:
+    """The stored best-known knots of row ``name``: ``benchmarks/reference/<stem>.csv``, the
+    stem the row's name with ``_`` for spaces, a random acrobot's its name up to its
+    parameters (``random_9``; its header's ``# row:`` line names the whole row)."""
+    stem = name.split(" m=")[0] if name.startswith("random ") else name
+    return REFERENCE / f"{stem.replace(' ', '_')}.csv"
+
+
+def stored_row(path: Path) -> str | None:
+    """The row a stored reference names in its ``# row: NAME`` header line (None if none)."""
+    with path.open() as lines:
+        for line in lines:
+            if not line.startswith("#"):
+                return None
+            if line.startswith("# row: "):
+                return line[len("# row: "):].strip()
+    return None
+
+
 def stored_cost(problem, name: str) -> float:
-    """The accurate cost of the stored best-known knots of ``name`` (nan if none are stored
-    or they do not re-solve accurately)."""
-    path = REFERENCE / f"{name.replace(' ', '_')}.csv"
+    """The accurate cost of the stored best-known knots of ``name`` (nan if none are stored,
+    they are of another row, e.g. a random acrobot of another ``--seed``, or they do not
+    re-solve accurately)."""
+    path = reference_path(name)
     if not path.exists():
+        return float("nan")
+    row = stored_row(path)
+    if row is not None and row != name:
         return float("nan")
     data = np.loadtxt(path, delimiter=",")
     n = problem.params.n_links
@@ -87,14 +112,19 @@ def accurate(problem, t, x, u) -> tuple[float, float]:
     """(effort, worst segment error) of the knots (t, x, u) re-solved on a fine grid of
     ``FINE`` segments per segment, the duration fixed at ``t[-1]``; where that misses
     ``ACCURATE``, on one twice as fine (a fast elbow turn may need it)."""
-    cost, worst = _resolved(problem, t, x, u, FINE)
-    if worst > ACCURATE:
-        cost, worst = min((cost, worst), _resolved(problem, t, x, u, 2 * FINE),
-                          key=lambda r: r[1])
-    return cost, worst
+    return accurate_knots(problem, t, x, u)[:2]
 
 
-def _resolved(problem, t, x, u, fine: int) -> tuple[float, float]:
+def accurate_knots(problem, t, x, u) -> tuple[float, float, tuple | None]:
+    """:func:`accurate`, and the fine grid's knots (t, x, u) it measured (None if its
+    re-solve failed)."""
+    best = _resolved(problem, t, x, u, FINE)
+    if best[1] > ACCURATE:
+        best = min(best, _resolved(problem, t, x, u, 2 * FINE), key=lambda r: r[1])
+    return best
+
+
+def _resolved(problem, t, x, u, fine: int) -> tuple[float, float, tuple | None]:
     fixed = replace(problem, duration=float(t[-1]), min_duration=None, max_duration=None,
                     duration_weight=0.0)
     knots = fine * (len(t) - 1) + 1
@@ -104,8 +134,9 @@ def _resolved(problem, t, x, u, fine: int) -> tuple[float, float]:
                         warm_start=True)
     t, x, u = program.samples(out.result)
     if not out.success:
-        return float("nan"), float("inf")
-    return effort_integral(t, u), float(np.max(knot_integration_errors(problem.params, t, x, u)))
+        return float("nan"), float("inf"), None
+    return (effort_integral(t, u),
+            float(np.max(knot_integration_errors(problem.params, t, x, u))), (t, x, u))
 
 
 def best_known(problem, name: str, bests: dict) -> float:

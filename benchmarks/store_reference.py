@@ -1,0 +1,106 @@
+"""Store a row's best-known knots in ``benchmarks/reference/``, so that every later run of
+``quality.py`` (also ``--no-deep``), ``seed_spread.py`` and ``budget.py`` re-solves them and
+scores the package against them, instead of against a number in the docs.
+
+The plan of ``plan_swingup`` with the strategy given (the default with ``--strategy-seed``
+drawing other perturbations, or any ``--strategy`` expression) is re-solved on the fine grid
+of ``quality.accurate`` (8 times the segments, 16 where 8 miss); only if every segment there
+lands within 1e-3 of the next knot are every 8th (or 16th) of its knots written, with a
+header naming the row, the cost, the accuracy and what found it. An existing file is kept
+unless ``--replace`` is given and the new optimum is cheaper.
+
+    python benchmarks/store_reference.py --problem random 20 --strategy-seed 3
+    python benchmarks/store_reference.py --problem random 9 --strategy-seed 3
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+from dataclasses import replace
+
+import numpy as np
+from quality import ACCURATE, accurate_knots, problem_named, reference_path, stored_cost
+
+from drake_acrobot import strategy as strategies
+from drake_acrobot.strategy import DEFAULT_STRATEGY, Strategy
+from drake_acrobot.swingup import plan_swingup
+
+
+def header(name: str, problem, cost: float, worst: float, knots: int, found: str,
+           how: str) -> list[str]:
+    """The reference file's comment lines (``# row:`` is what ``quality.stored_row`` reads)."""
+    p = problem.params
+    names = [f"q{i + 1}" for i in range(p.n_links)] + [f"v{i + 1}" for i in range(p.n_links)]
+    inputs = [f"u{j}" for j in p.actuated_joints]
+    limits = " / ".join("none" if x is None else f"{x:g}" for x in p.torque_limit or (None,))
+    return [f"row: {name}",
+            f"{p.n_links}-link chain, masses {p.masses} kg, lengths {p.lengths} m, "
+            f"|u| <= {limits} N*m, {problem.duration:g} s: knots of the best accurate "
+            f"optimum known",
+            f"(effort {cost:.3f} on {knots} knots, every segment within {worst:.2g}), every "
+            f"{(knots - 1) // (problem.knots - 1)}th knot; found by {how}: {found}.",
+            "Written by benchmarks/store_reference.py. Units: s, rad, rad/s, N*m.",
+            ",".join(["t", *names, *inputs])]
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--problem", nargs="+", required=True,
+                        help="2-link|3-link [4|6] | random K | chain NAME (a fixed duration)")
+    parser.add_argument("--random-seed", type=int, default=7, help="quality.py's acrobots")
+    parser.add_argument("--strategy-seed", type=int, default=0,
+                        help="Strategy.seed: the default strategy drawing other perturbations")
+    parser.add_argument("--strategy", help="a Strategy expression instead of the default")
+    parser.add_argument("--replace", action="store_true",
+                        help="replace a stored reference if the new optimum is cheaper")
+    args = parser.parse_args(argv)
+    try:
+        name, problem = problem_named(args.problem, args.random_seed)
+    except ValueError as error:
+        parser.error(str(error))
+    if problem.duration is None:
+        parser.error("a free duration's best known is its chain's at the longest fixed "
+                     "duration (quality.best_known): store that row instead")
+    path = reference_path(name)
+    if path.exists() and not args.replace:
+        parser.error(f"{path} exists (--replace replaces it if the new optimum is cheaper)")
+    base = DEFAULT_STRATEGY if args.strategy is None else eval(  # a benchmark's own input
+        args.strategy, {"replace": replace, **vars(strategies)})
+    if not isinstance(base, Strategy):
+        parser.error(f"{args.strategy!r} is not a Strategy")
+    begin = time.perf_counter()
+    plan = plan_swingup(problem, strategy=replace(base, seed=args.strategy_seed))
+    wall = time.perf_counter() - begin
+    if not plan.success:
+        print(f"# {name}: no plan ({plan.status[:80]}); nothing stored", file=sys.stderr)
+        return 1
+    cost, worst, fine = accurate_knots(problem, plan.t, plan.x, plan.u)
+    print(f"# {name}: plan {plan.effort:.3f} in {wall:.1f} s; accurate {cost:.3f}, worst "
+          f"segment {worst:.2g} on the fine grid")
+    if fine is None or not worst <= ACCURATE:
+        print(f"# the fine re-solve misses {ACCURATE:g}: nothing stored", file=sys.stderr)
+        return 1
+    old = stored_cost(problem, name) if path.exists() else math.nan
+    if not cost < old and math.isfinite(old):
+        print(f"# {path} holds {old:.3f}, no dearer than {cost:.3f}: kept", file=sys.stderr)
+        return 1
+    t, x, u = fine
+    step = (len(t) - 1) // (problem.knots - 1)
+    found = next((o["found_by"] for o in plan.optima if o["chosen"]), "?")
+    how = ("the default strategy" if args.strategy is None else args.strategy) + (
+        f" with seed {args.strategy_seed}")
+    rows = np.column_stack([t, x, u])[::step]
+    if step * (problem.knots - 1) != len(t) - 1 or len(rows) != problem.knots:
+        raise AssertionError("the fine grid is not a refinement of the problem's")
+    np.savetxt(path, rows, delimiter=",", fmt="%.10g", comments="# ",
+               header="\n".join(header(name, problem, cost, worst, len(t), found, how)))
+    check = stored_cost(problem, name)
+    print(f"# wrote {path} ({len(rows)} knots); it re-solves to {check:.3f}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,44 @@
+"""The stored best-known knots of ``benchmarks/reference/`` belong to the rows that read them."""
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+import quality  # noqa: E402  (benchmarks/quality.py)
+
+STORED = sorted(quality.REFERENCE.glob("*.csv"))
+
+
+def test_a_random_acrobot_reads_the_file_named_by_its_number():
+    name = quality.problem_named(["random", "9"], 7)[0]
+    assert quality.reference_path(name).name == "random_9.csv"
+    assert quality.reference_path("3-link 4 s").name == "3-link_4_s.csv"
+
+
+@pytest.mark.parametrize("path", STORED, ids=lambda p: p.name)
+def test_every_stored_reference_is_read_by_its_own_row(path):
+    row = quality.stored_row(path)
+    if row is None:  # the note's acrobots: the file name is the row's
+        row = path.stem.replace("_", " ")
+        name, problem = quality.problem_named(row.split()[:1] + row.split()[1:2], 7)
+    else:
+        name, problem = quality.problem_named(row.split(" m=")[0].split(), 7)
+    assert name == row
+    assert quality.reference_path(name) == path
+    data = np.loadtxt(path, delimiter=",")
+    n, inputs = problem.params.n_links, len(problem.params.actuated_joints)
+    assert data.shape == (problem.knots, 1 + 2 * n + inputs)
+    assert data[0, 0] == 0.0 and data[-1, 0] == pytest.approx(problem.duration, rel=1e-9)
+    assert np.all(np.abs(data[:, 2 * n + 1:]) <= np.asarray(problem.params.effort_limits) + 1e-6)
+
+
+def test_a_reference_of_another_row_is_not_scored(tmp_path, monkeypatch):
+    stored = quality.REFERENCE / "random_9.csv"
+    monkeypatch.setattr(quality, "REFERENCE", tmp_path)
+    (tmp_path / "random_9.csv").write_text(stored.read_text())
+    name, problem = quality.problem_named(["random", "9"], 8)  # acrobot 9 of another seed
+    assert quality.stored_row(tmp_path / "random_9.csv") != name
+    assert np.isnan(quality.stored_cost(problem, name))
