@@ -50,6 +50,7 @@ from pathlib import Path
 import numpy as np
 
 from drake_acrobot import AcrobotParams, default_params
+from drake_acrobot import strategy as strategies
 from drake_acrobot.accuracy import effort_integral, knot_integration_errors
 from drake_acrobot.chains import reference_chain
 from drake_acrobot.solvers import solve_program
@@ -160,6 +161,15 @@ def cheapest_known(problem, name: str, given: float | None, costs) -> float:
     known = [c for c in (best_known(problem, name, {}), given, *costs)
              if c is not None and math.isfinite(c)]
     return min(known) if known else float("nan")
+
+
+def strategy_from(expr: str) -> Strategy:
+    """The ``Strategy`` a benchmark's command-line expression evaluates to, over the names of
+    ``drake_acrobot.strategy`` and ``replace``; ValueError if it is none."""
+    made = eval(expr, {"replace": replace, **vars(strategies)})  # a benchmark's own input
+    if not isinstance(made, Strategy):
+        raise ValueError(f"{expr!r} is not a Strategy")
+    return made
 
 
 def chain_problem(name: str) -> SwingUpProblem:

@@ -27,9 +27,8 @@ import statistics
 import time
 from dataclasses import replace
 
-from quality import ACCURATE, accurate_cost, cheapest_known, problem_named
+from quality import ACCURATE, accurate_cost, cheapest_known, problem_named, strategy_from
 
-from drake_acrobot import strategy as strategies
 from drake_acrobot.strategy import DEFAULT_STRATEGY, Strategy
 from drake_acrobot.swingup import plan_swingup
 
@@ -39,10 +38,10 @@ def variant(text: str) -> tuple[str, Strategy]:
     name, sep, expr = text.partition("=")
     if not sep:
         raise SystemExit(f"seed_spread.py: error: --variant wants NAME=EXPR, got {text!r}")
-    made = eval(expr, {"replace": replace, **vars(strategies)})  # a benchmark's own input
-    if not isinstance(made, Strategy):
-        raise SystemExit(f"seed_spread.py: error: {expr!r} is not a Strategy")
-    return name, made
+    try:
+        return name, strategy_from(expr)
+    except ValueError as error:
+        raise SystemExit(f"seed_spread.py: error: {error}") from None
 
 
 def main(argv=None) -> int:

@@ -27,10 +27,16 @@ from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
-from quality import ACCURATE, accurate_knots, problem_named, reference_path, stored_cost
+from quality import (
+    ACCURATE,
+    accurate_knots,
+    problem_named,
+    reference_path,
+    stored_cost,
+    strategy_from,
+)
 
-from drake_acrobot import strategy as strategies
-from drake_acrobot.strategy import DEFAULT_STRATEGY, Strategy
+from drake_acrobot.strategy import DEFAULT_STRATEGY
 from drake_acrobot.swingup import plan_swingup
 
 
@@ -54,10 +60,10 @@ def header(name: str, problem, cost: float, worst: float, knots: int, found: str
 
 def plan_knots(args, problem, parser, name: str):
     """(t, x, u, what found them, how) of the plan of the strategy the arguments name."""
-    base = DEFAULT_STRATEGY if args.strategy is None else eval(  # a benchmark's own input
-        args.strategy, {"replace": replace, **vars(strategies)})
-    if not isinstance(base, Strategy):
-        parser.error(f"{args.strategy!r} is not a Strategy")
+    try:
+        base = DEFAULT_STRATEGY if args.strategy is None else strategy_from(args.strategy)
+    except ValueError as error:
+        parser.error(str(error))
     begin = time.perf_counter()
     plan = plan_swingup(problem, strategy=replace(base, seed=args.strategy_seed))
     print(f"# {name}: plan {plan.effort:.3f} in {time.perf_counter() - begin:.1f} s")
