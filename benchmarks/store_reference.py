@@ -36,6 +36,7 @@ from quality import (
     strategy_from,
 )
 
+from drake_acrobot.results import state_header
 from drake_acrobot.strategy import DEFAULT_STRATEGY
 from drake_acrobot.swingup import plan_swingup
 
@@ -44,8 +45,6 @@ def header(name: str, problem, cost: float, worst: float, knots: int, found: str
            how: str) -> list[str]:
     """The reference file's comment lines (``# row:`` is what ``quality.stored_row`` reads)."""
     p = problem.params
-    names = [f"q{i + 1}" for i in range(p.n_links)] + [f"v{i + 1}" for i in range(p.n_links)]
-    inputs = [f"u{j}" for j in p.actuated_joints]
     limits = " / ".join("none" if x is None else f"{x:g}" for x in p.torque_limit or (None,))
     return [f"row: {name}",
             f"{p.n_links}-link chain, masses {p.masses} kg, lengths {p.lengths} m, "
@@ -55,7 +54,7 @@ def header(name: str, problem, cost: float, worst: float, knots: int, found: str
             f"{(knots - 1) // (problem.knots - 1)}th knot; found by {how}"
             f"{f' ({found})' if found else ''}.",
             "Written by benchmarks/store_reference.py. Units: s, rad, rad/s, N*m.",
-            ",".join(["t", *names, *inputs])]
+            ",".join(state_header(p.n_links, p.actuated_joints))]
 
 
 def plan_knots(args, problem, parser, name: str):
