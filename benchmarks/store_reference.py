@@ -5,10 +5,10 @@ scores the package against them, instead of against a number in the docs.
 The plan of ``plan_swingup`` with the strategy given (the default with ``--strategy-seed``
 drawing other perturbations, or any ``--strategy`` expression), or the knots of a plan's
 ``trajectory.csv`` (``--knots``: what ``drake-acrobot swingup --out`` writes, or a run of
-another commit), is re-solved on the fine grid
-of ``quality.accurate`` (8 times the segments, 16 where 8 miss); only if every segment there
-lands within 1e-3 of the next knot are every 8th (or 16th) of its knots written, with a
-header naming the row, the cost, the accuracy and what found it. An existing file is kept
+another commit), is re-solved on the fine grid of ``quality.accurate`` (8 times the
+segments, 16 where 8 miss); only if every segment there lands within 1e-3 of the next knot
+are every 8th (or 16th) of its knots written, with a header naming the row, the cost, the
+accuracy and what found it. An existing file is kept
 unless ``--replace`` is given and the new optimum is cheaper.
 
     python benchmarks/store_reference.py --problem random 20 --strategy-seed 3
@@ -41,7 +41,7 @@ from drake_acrobot.strategy import DEFAULT_STRATEGY
 from drake_acrobot.swingup import plan_swingup
 
 
-def header(name: str, problem, cost: float, worst: float, knots: int, found: str,
+def header(name: str, problem, cost: float, worst: float, knots: int, step: int, found: str,
            how: str) -> list[str]:
     """The reference file's comment lines (``# row:`` is what ``quality.stored_row`` reads)."""
     p = problem.params
@@ -51,7 +51,7 @@ def header(name: str, problem, cost: float, worst: float, knots: int, found: str
             f"|u| <= {limits} N*m, {problem.duration:g} s: knots of the best accurate "
             f"optimum known",
             f"(effort {cost:.3f} on {knots} knots, every segment within {worst:.2g}), every "
-            f"{(knots - 1) // (problem.knots - 1)}th knot; found by {how}"
+            f"{step}th knot; found by {how}"
             f"{f' ({found})' if found else ''}.",
             "Written by benchmarks/store_reference.py. Units: s, rad, rad/s, N*m.",
             ",".join(state_header(p.n_links, p.actuated_joints))]
@@ -135,7 +135,7 @@ def main(argv=None) -> int:
     if step * (problem.knots - 1) != len(t) - 1 or len(rows) != problem.knots:
         raise AssertionError("the fine grid is not a refinement of the problem's")
     np.savetxt(path, rows, delimiter=",", fmt="%.10g", comments="# ",
-               header="\n".join(header(name, problem, cost, worst, len(t), found, how)))
+               header="\n".join(header(name, problem, cost, worst, len(t), step, found, how)))
     check = stored_cost(problem, name)
     print(f"# wrote {path} ({len(rows)} knots); it re-solves to {check:.3f}")
     return 0

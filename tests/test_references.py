@@ -23,7 +23,7 @@ def test_every_stored_reference_is_read_by_its_own_row(path):
     row = quality.stored_row(path)
     if row is None:  # the note's acrobots: the file name is the row's
         row = path.stem.replace("_", " ")
-        name, problem = quality.problem_named(row.split()[:1] + row.split()[1:2], 7)
+        name, problem = quality.problem_named(row.split()[:2], 7)
     else:
         name, problem = quality.problem_named(row.split(" m=")[0].split(), 7)
     assert name == row
