@@ -96,9 +96,10 @@ class Pumping:
 @dataclass(frozen=True)
 class Start:
     """An initial guess (rad, rad/s against s): the straight line from hanging to upright
-    (``index`` 0) or its smooth perturbation number ``index``, plus ``winding`` extra
-    revolutions of joint ``joint`` (0-based; 1: the first elbow) out and back
-    (``2 pi winding sin(pi t/T)``), over
+    (``index`` 0, or any ``index`` where ``perturbed`` is False) or its smooth perturbation
+    number ``index``, plus ``winding`` extra revolutions of joint ``joint`` (0-based; 1: the
+    first elbow) in sine mode ``mode``: ``2 pi winding sin(mode pi t/T)`` (1: out and back;
+    2: S-shaped, one way and then the other), over
     ``duration`` s (None: the problem's nominal duration); ``retry``: one of the retry round
     (a longer seed budget); ``free``: its path leaves a fixed duration free at first
     (``Strategy.duration_continuation``); ``at_limits``: its path solves at the chain's own
@@ -108,7 +109,7 @@ class Start:
     instead of the straight line and its perturbation (its winding added alike)."""
 
     index: int
-    winding: int = 0
+    winding: float = 0
     duration: float | None = None
     retry: bool = False
     free: bool = False
@@ -116,11 +117,15 @@ class Start:
     at_limits: bool = False
     continuation: tuple[float | None, ...] | None = None
     pump: Pumping | None = None
+    mode: int = 1
+    perturbed: bool = True
 
     @property
     def label(self) -> str:
         where = "elbow" if self.joint == 1 else f"joint {self.joint + 1}"
-        turns = "" if not self.winding else f", {where} {self.winding:+d} turn"
+        shape = "" if self.mode == 1 else " S" if self.mode == 2 else f" mode-{self.mode}"
+        turns = "" if not self.winding else f", {where} {self.winding:+g}{shape} turn"
+        turns += "" if self.perturbed or self.index == 0 else ", unperturbed"
         span = "" if self.duration is None else f", {self.duration:.3g} s"
         free = ", free T" if self.free else ""
         limits = ", at the limits" if self.at_limits else ""

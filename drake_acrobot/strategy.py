@@ -117,6 +117,10 @@ class Strategy:
             straight line by perturbation ``j`` (0: none) and turns the first elbow
             ``windings[j % len(windings)]`` revolutions out and back.
         windings: see ``seed_starts``.
+        s_windings: after the first elbow's starts, one more per entry ``a``: the straight
+            line, unperturbed, plus ``2 pi a sin(2 pi t/T)`` on the first elbow (``a``
+            revolutions one way, then back through hanging the other way), with the duration
+            continuation of every other pair alike; None: :meth:`s_windings_for`.
         elbow_windings: with more than two links, every further elbow gets one start per
             entry (revolutions out and back), with and without the duration continuation
             (measured, 3 links, 4 s: every cheapest optimum found turns the last elbow; the
@@ -210,6 +214,7 @@ class Strategy:
     seed_starts: int | None = None
     windings: tuple[int, ...] = (0, 1)
     elbow_windings: tuple[int, ...] = (1, -1)
+    s_windings: tuple[float, ...] | None = None
     pumping_starts: bool | None = None
     seed: int = 0
     seed_max_iterations: int | None = None
@@ -289,6 +294,11 @@ class Strategy:
             if not all(isinstance(w, int) and not isinstance(w, bool) for w in value) or (
                     name == "windings" and not value):
                 raise ProblemError(f"Strategy.{name} must be integers, got {value!r}")
+        if self.s_windings is not None and not all(
+                isinstance(a, int | float) and not isinstance(a, bool) and math.isfinite(a)
+                and a != 0 for a in self.s_windings):
+            raise ProblemError(f"Strategy.s_windings must be None or finite nonzero "
+                               f"revolutions, got {self.s_windings!r}")
         if self.continuations is not None:
             if not self.continuations or not all(
                     isinstance(path, tuple) and _valid_continuation(path)
@@ -317,6 +327,13 @@ class Strategy:
         find on the default problems and random acrobots 8 and 18, in 0.6 times the time;
         3 links, 6 end at 60.72, 10 at 56.45."""
         return _by_links(self.seed_starts, problem, 6, 10)
+
+    def s_windings_for(self, problem) -> tuple[float, ...]:
+        """``s_windings``, or by default (1.5, -1.5) for 2 links and none for more. Measured
+        (docs/benchmarks.md, stop 31): random acrobot 20's best known winds the elbow in an S
+        (its sine mode-2 weight -10.1), which no out-and-back winding perturbed at random
+        reaches."""
+        return _by_links(self.s_windings, problem, (1.5, -1.5), ())
 
     def pumps(self, problem) -> bool:
         """``pumping_starts``, or by default for more than two links. Measured
@@ -350,14 +367,20 @@ class Strategy:
                          MULTI_CONTINUATIONS[:1])
 
     def starts_for(self, problem) -> int:
-        """The first round's starts: :meth:`first_elbow_starts`, plus two per
+        """The first round's starts: :meth:`first_elbow_starts`, plus one per
+        :meth:`s_windings_for` entry, plus two per
         ``elbow_windings`` entry for every elbow beyond the first, plus with
         ``pumping_starts`` two per pumping law (:meth:`starts`)."""
         return self._perturbed_starts(problem) + len(self.pumping_laws(problem))
 
     def _perturbed_starts(self, problem) -> int:
         further = max(0, problem.params.n_links - 2)
-        return self.first_elbow_starts(problem) + 2 * len(self.elbow_windings) * further
+        return (self._first_elbow_all(problem)
+                + 2 * len(self.elbow_windings) * further)
+
+    def _first_elbow_all(self, problem) -> int:
+        """The first elbow's starts with its S-shaped ones."""
+        return self.first_elbow_starts(problem) + len(self.s_windings_for(problem))
 
     def pumping_laws(self, problem) -> list:
         """The pumping starts' laws, each twice (without and with the last elbow's winding);
@@ -462,13 +485,16 @@ class Strategy:
 
     def starts(self, problem, first: int, count: int) -> list[Start]:
         """Starts ``first .. first + count - 1``: ``seed_starts`` winding the first elbow,
-        then, with more links, each further elbow's ``elbow_windings`` starts (fixed, then
-        with the duration continuation), then the first elbow's again (the retry rounds).
+        then its ``s_windings`` (unperturbed), then, with more links, each further elbow's
+        ``elbow_windings`` starts (fixed, then with the duration continuation), then the
+        first elbow's again (the retry rounds).
         Every other pair of the first elbow's starts has the duration continuation; for a
         free duration, durations spread over its interval instead (the longest first:
         minimum effort usually wants it)."""
         out = []
-        first_elbow = self.first_elbow_starts(problem)
+        first_elbow = self._first_elbow_all(problem)
+        s_windings = self.s_windings_for(problem)
+        s_range = range(first_elbow - len(s_windings), first_elbow)
         further_elbows = range(first_elbow, self._perturbed_starts(problem))
         per_elbow = 2 * len(self.elbow_windings)
         pumping = self.pumping_laws(problem)
@@ -487,6 +513,8 @@ class Strategy:
                 pair = rest // len(self.elbow_windings)
             else:
                 joint, winding = 1, self.windings[j % len(self.windings)]
+                if j in s_range:
+                    winding = s_windings[j - s_range.start]
                 pair = (j // len(self.windings)) % 2
             duration, free = None, False
             if problem.duration is None:
@@ -495,7 +523,8 @@ class Strategy:
                 duration = spread[pair]
             else:
                 free = self.duration_continuation is not None and pair == 1
-            out.append(Start(j, winding, duration, free=free, joint=joint))
+            shaped = {"mode": 2, "perturbed": False} if j in s_range else {}
+            out.append(Start(j, winding, duration, free=free, joint=joint, **shaped))
         return out
 
     def budget_starts_at(self, problem, first: int, count: int) -> list[Start]:
@@ -570,7 +599,7 @@ def _stage_name(stage) -> str:
 DEFAULT_STRATEGY = Strategy()
 """The package's strategy with its default settings."""
 
-QUICK = Strategy(seed_starts=6, continuations=((None, 1.0),), local_rounds=0,
+QUICK = Strategy(seed_starts=6, s_windings=(), continuations=((None, 1.0),), local_rounds=0,
                  rank_candidates=2, polish_candidates=1, pumping_starts=False, retry_rounds=1)
 """Fewer starts, one effort-limit continuation, no local search, one retry round: a good plan
 sooner (or sooner told there is none), not the best one (``--quick``)."""
@@ -598,8 +627,8 @@ def initial_guess(problem, start: Start, knots: int, seed: int = 0) -> Piecewise
     The straight line from hanging to upright; for ``start.index`` j > 0, plus
     ``sum_k a_jik sin(k pi s)``, k = 1..3, s = t/T, on each angle (weights ``a ~ N(0, 1)``,
     drawn in start order from ``seed``, so start j's guess never depends on how many starts
-    run); plus ``2 pi winding sin(pi s)`` on joint ``start.joint``. Speeds are the time
-    derivative.
+    run; none where ``start.perturbed`` is False); plus ``2 pi winding sin(mode pi s)`` on
+    joint ``start.joint`` (``start.mode``). Speeds are the time derivative.
     """
     n = problem.params.n_links
     T = start.duration or problem.nominal_duration
@@ -607,13 +636,14 @@ def initial_guess(problem, start: Start, knots: int, seed: int = 0) -> Piecewise
     s = t / T
     q = np.outer(problem.x_start[:n], 1 - s) + np.outer(problem.x_goal[:n], s)
     qd = np.tile((problem.x_goal[:n] - problem.x_start[:n])[:, None] / T, (1, knots))
-    if start.index > 0:
+    if start.index > 0 and start.perturbed:
         rng = np.random.default_rng(seed)
         weights = rng.normal(0.0, 1.0, (start.index, 3, n))[-1]  # start j's own draw
         add_sine_modes(q.T, qd.T, t, weights)  # (K, n) views of the (n, K) arrays
     if start.winding and n > 1:
-        q[start.joint] += 2 * np.pi * start.winding * np.sin(np.pi * s)
-        qd[start.joint] += 2 * np.pi * start.winding * np.pi / T * np.cos(np.pi * s)
+        w = start.mode * np.pi
+        q[start.joint] += 2 * np.pi * start.winding * np.sin(w * s)
+        qd[start.joint] += 2 * np.pi * start.winding * w / T * np.cos(w * s)
     qdd = np.gradient(qd, t, axis=1)
     return PiecewisePolynomial.CubicHermite(t, np.vstack([q, qd]), np.vstack([qd, qdd]))
 

@@ -28,7 +28,7 @@ from drake_acrobot.swingup import SwingUpProblem, plan_swingup
 
 PROBLEM = SwingUpProblem(default_params(2), knots=41, duration=4.0)
 SCRIPTED = dict(mesh_tolerance=None, workers=1, windings=(0,),  # the flow alone, plain labels
-                duration_continuation=None, continuations=((None, 1.0),))
+                s_windings=(), duration_continuation=None, continuations=((None, 1.0),))
 
 
 class Script:
@@ -429,7 +429,7 @@ def test_quick_is_a_smaller_strategy():
             problem, 0, strategy.starts_for(problem))))
 
     three = SwingUpProblem(default_params(3), knots=41)
-    assert paths(QUICK, PROBLEM) == 6 and paths(Strategy(), PROBLEM) == 18
+    assert paths(QUICK, PROBLEM) == 6 and paths(Strategy(), PROBLEM) == 24
     assert paths(QUICK, three) < paths(Strategy(), three) and QUICK.local_rounds == 0
 
 
@@ -448,7 +448,8 @@ def test_quick_is_a_smaller_strategy():
     (dict(continuations=(None, 1.0)), "tuples of effort scales"),
     (dict(continuations=((None, 1.0), (None, 1.0))), "differ"), (dict(windings=()), "windings"),
     (dict(windings=(0, True)), "windings"), (dict(seed_starts=2.0), "seed_starts"),
-    (dict(elbow_windings=(1.5,)), "elbow_windings"),
+    (dict(elbow_windings=(1.5,)), "elbow_windings"), (dict(s_windings=(0,)), "s_windings"),
+    (dict(s_windings=(float("nan"),)), "s_windings"), (dict(s_windings=(True,)), "s_windings"),
     (dict(hops=-1), "hops"), (dict(hop_batch=0), "hop_batch"), (dict(hop_sigmas=()), "hop_sigmas"),
     (dict(hop_sigmas=(0.3, -1.0)), "hop_sigmas"),
     (dict(path=(Refine(21),)), "a Seed followed by"), (dict(local_rounds=-1), "local_rounds"),
@@ -506,7 +507,9 @@ def test_a_free_duration_spreads_the_starts_over_its_interval():
                           max_duration=6.0)
     starts = Strategy().starts(free, 0, 8)
     assert {s.duration for s in starts} == {6.0, 4.0} and starts[0].duration == 6.0
-    assert {s.winding for s in starts} == {0, 1}
+    assert {s.winding for s in starts[:6]} == {0, 1}
+    assert [(s.winding, s.mode, s.duration) for s in starts[6:]] == [(1.5, 2, 4.0),
+                                                                    (-1.5, 2, 4.0)]
 
 
 def test_longer_chains_wind_every_further_elbow_both_ways():
@@ -514,10 +517,11 @@ def test_longer_chains_wind_every_further_elbow_both_ways():
     strategy = Strategy()
     # the first elbow's starts: 6 for 2 links, 10 for more (Strategy.first_elbow_starts);
     # for more, 16 pumping starts too (4 sign patterns x 2 blends x 2 windings)
-    assert strategy.starts_for(PROBLEM) == 6 and strategy.starts_for(three) == 14 + 16
+    # plus, for 2 links, the two S-shaped ones (Strategy.s_windings_for)
+    assert strategy.starts_for(PROBLEM) == 8 and strategy.starts_for(three) == 14 + 16
     assert strategy.starts_for(SwingUpProblem(default_params(4), knots=41)) == 18 + 16
     assert Strategy(seed_starts=3, pumping_starts=False).starts_for(three) == 7
-    assert Strategy(pumping_starts=True).starts_for(PROBLEM) == 6 + 8
+    assert Strategy(pumping_starts=True).starts_for(PROBLEM) == 8 + 8
     # more links also rank more, retime one optimum from each of three starts
     assert [(s.rank_candidates_for(p), s.local_optima_for(p), s.follows_lineages(p))
             for s in (strategy, Strategy(rank_candidates=5, local_optima=1,
@@ -542,7 +546,27 @@ def test_longer_chains_wind_every_further_elbow_both_ways():
     assert np.allclose(guess.value(2.0).ravel()[:2], line.value(2.0).ravel()[:2])
     # the retry round goes on with the first elbow's starts
     assert [s.joint for s in strategy.starts(three, 30, 3)] == [1, 1, 1]
-    assert {(s.joint, s.winding) for s in strategy.starts(PROBLEM, 0, 10)} == {(1, 0), (1, 1)}
+    assert {(s.joint, s.winding) for s in strategy.starts(PROBLEM, 0, 10)} == {
+        (1, 0), (1, 1), (1, 1.5), (1, -1.5)}
+    assert Strategy(s_windings=(2.0,)).starts_for(three) == 31  # S-starts where set
+
+
+def test_s_windings_wind_the_elbow_one_way_then_the_other_from_the_straight_line():
+    starts = Strategy().starts(PROBLEM, 0, 10)
+    s_starts = [s for s in starts if s.mode == 2]
+    assert [(s.index, s.winding, s.perturbed, s.free) for s in s_starts] == [
+        (6, 1.5, False, True), (7, -1.5, False, True)]  # pair 3: the duration continuation
+    assert "elbow +1.5 S turn, unperturbed" in s_starts[0].label
+    assert [s.index for s in starts[8:]] == [8, 9] and all(s.perturbed for s in starts[8:])
+    line = initial_guess(PROBLEM, Start(0), 21)  # knots at every quarter of T
+    guess = initial_guess(PROBLEM, s_starts[1], 21)
+    T = PROBLEM.nominal_duration
+    for t, turn in ((0.0, 0.0), (T / 4, -1.5), (T / 2, 0.0), (3 * T / 4, 1.5), (T, 0.0)):
+        x, x_line = guess.value(t).ravel(), line.value(t).ravel()
+        assert np.isclose(x[1] - x_line[1], 2 * np.pi * turn, atol=1e-9)
+        assert np.isclose(x[0], x_line[0])  # the shoulder as the straight line's
+    assert np.isclose(guess.value(0.0).ravel()[3] - line.value(0.0).ravel()[3],
+                      -2 * np.pi * 1.5 * 2 * np.pi / T)  # the elbow speed its derivative
 
 
 def test_basin_hopping_shakes_the_cheapest_and_follows_a_cheaper_landing(monkeypatch):
