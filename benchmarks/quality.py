@@ -21,7 +21,10 @@ is not scored against it) holds the knots of a cheaper optimum found once by a l
 the same way (the column ``known``; for a free duration of 2-6 s, also the best known of
 the same chain at a fixed 6 s in the same run, since a plan of it is a plan of the free
 problem): the best known. The ratio is the default plan's accurate cost over it, and
-"within" says whether it is within 1 %.
+"within" says whether it is within 1 % and the plan's own knots meet their tolerance (every
+segment within ``Strategy.mesh_tolerance``, 0.01, of the next knot: the issue asks both of a
+plan; "NO (knots)" where the ratio is within but the knots miss, since the accurate re-solve
+may then have moved to an optimum the plan itself is not).
 
 Problems: the note's 2-link acrobot at 4 s and 6 s and with a free duration of 2-6 s, the
 same three for the 3-link (``--links 3``), longer point-mass chains at 4 s (``--links N``),
@@ -182,6 +185,14 @@ def chain_problem(name: str) -> SwingUpProblem:
     return SwingUpProblem(reference_chain(name))
 
 
+def verdict(ratio: float, knots_ok: bool) -> str:
+    """"yes" for a plan within 1 % whose knots meet their tolerance, "NO (knots)" for one
+    within 1 % whose knots miss it, else "NO"."""
+    if not ratio <= 1.01:
+        return "NO"
+    return "yes" if knots_ok else "NO (knots)"
+
+
 def problems(links: int, random: int, seed: int, chains=()):
     """(name, problem) of every row."""
     rows = []
@@ -271,17 +282,20 @@ def main(argv=None) -> int:
         best = min((c for c in (*accurate_refs, known) if np.isfinite(c)), default=float("nan"))
         bests[name] = best
         ratio = ours / best if ours_err <= ACCURATE else float("nan")
+        knots_ok = plan.knots_meet_tolerance is not False
         if np.isfinite(ratio):  # else neither plan re-solves accurately: no reference
-            ratios.append(ratio)
+            ratios.append((ratio, knots_ok))
         print(f"{name:<44} {problem.knots:>5} | {plan.duration_s:>5.2f} {plan.effort:>8.3f} "
               f"{plan.knot_integration_error:>7.1e} {wall:>6.1f} | {ours:>8.3f} {ours_err:>7.1e} "
               f"| {ref:>8.3f} {ref_T:>5.2f} {ref_err:>7.1e} {deep_wall:>6.1f} | "
-              f"{known:>8.3f} | {ratio:>6.3f} {'yes' if ratio <= 1.01 else 'NO'}", flush=True)
+              f"{known:>8.3f} | {ratio:>6.3f} {verdict(ratio, knots_ok)}", flush=True)
     if ratios:
-        within = sum(r <= 1.01 for r in ratios)
-        print(f"# within 1 % of the best known: {within}/{len(ratios)} with an accurate "
-              f"reference; median ratio "
-              f"{statistics.median(ratios):.4f}; worst {max(ratios):.4f}")
+        within = sum(verdict(r, ok) == "yes" for r, ok in ratios)
+        values = [r for r, _ in ratios]
+        print(f"# within 1 % of the best known, knots within their tolerance: {within}/"
+              f"{len(ratios)} with an accurate reference (knots missing it: "
+              f"{sum(not ok for _, ok in ratios)}); median ratio "
+              f"{statistics.median(values):.4f}; worst {max(values):.4f}")
     return 0
 
 

@@ -42,3 +42,11 @@ def test_a_reference_of_another_row_is_not_scored(tmp_path, monkeypatch):
     name, problem = quality.problem_named(["random", "9"], 8)  # acrobot 9 of another seed
     assert quality.stored_row(tmp_path / "random_9.csv") != name
     assert np.isnan(quality.stored_cost(problem, name))
+
+
+@pytest.mark.parametrize("ratio, knots_ok, expected", [
+    (1.004, True, "yes"), (1.004, False, "NO (knots)"), (1.02, True, "NO"),
+    (1.02, False, "NO"), (float("nan"), True, "NO")])
+def test_a_plan_counts_as_within_only_with_its_knots_within_their_tolerance(
+        ratio, knots_ok, expected):
+    assert quality.verdict(ratio, knots_ok) == expected
