@@ -308,6 +308,8 @@ def cmd_swingup(args) -> int:
     if args.track:
         keys += ["closed_loop_final_error", "closed_loop_settle_time_s"]
     print(_json({"out": str(run.out), **{k: summary[k] for k in keys}}))
+    for note in plan.notes:
+        print(f"drake-acrobot: note: {note}", file=sys.stderr)
     if plan.knots_meet_tolerance is False:
         print(f"drake-acrobot: warning: a segment misses its next knot by "
               f"{plan.knot_integration_error:.3g} (> --mesh-tolerance {plan.knot_tolerance:g}) "

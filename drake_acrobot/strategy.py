@@ -205,6 +205,12 @@ class Strategy:
         polish_candidates: how many of the cheapest optima may get the full mesh, in turn,
             until one's knots meet the tolerance (a coarse grid lets some optima look cheap by
             what it does not resolve).
+        densify: where none of those optima's knots meet the tolerance, the same optima,
+            cheapest first, resampled onto twice the segments (``2K - 1`` knots, at most
+            ``MAX_KNOTS``), meshed again, until one's do; the plan then has those knots and a
+            note says so (measured: random acrobots 13 and 20 of docs/benchmarks.md, whose
+            best-known optima wind the elbow in an S, miss by 0.08 and 0.07 on 49 knots and
+            land within 0.01 on 97). False: the plan keeps the problem's knots, missing.
         workers: processes; None: one per available core; 1: all in this process.
         use_seed: False: no strategy, one solve from the straight line (``PLAIN``).
         quadratic_cost: fixed duration: the plant's effort cost as plain quadratics.
@@ -244,6 +250,7 @@ class Strategy:
     rank_mesh_rounds: int = 2
     rank_candidates: int | None = None
     polish_candidates: int = 3
+    densify: bool = True
     workers: int | None = None
     use_seed: bool = True
     quadratic_cost: bool = True
@@ -281,6 +288,8 @@ class Strategy:
                 and v > 0 for v in self.hop_sigmas):
             raise ProblemError(f"Strategy.hop_sigmas must be finite amplitudes > 0 (rad), "
                                f"got {self.hop_sigmas!r}")
+        if not isinstance(self.densify, bool):
+            raise ProblemError(f"Strategy.densify must be True or False, got {self.densify!r}")
         if self.refiner is not None and self.refiner not in REFINERS:
             raise ProblemError(f"Strategy.refiner must be None or one of {', '.join(REFINERS)}, "
                                f"got {self.refiner!r}")
@@ -476,6 +485,15 @@ class Strategy:
         if self.mesh_tolerance is None:
             return ()
         return (Mesh(self.mesh_tolerance, rounds, MESH_SOLVER),)
+
+    def densify_path(self, knots: int) -> tuple:
+        """What an optimum whose knots miss the tolerance goes through on ``knots`` knots
+        (:attr:`densify`): a Refine onto them at the chain's own limits, its duration held,
+        then the full mesh; ``()`` where ``densify`` is off or ``mesh_tolerance`` None."""
+        if not self.densify or self.mesh_tolerance is None:
+            return ()
+        return (Refine(knots, None, None, self.tolerance, 1.0, hold_duration=True),
+                *self.mesh_path(self.mesh_rounds))
 
     def polish_path(self) -> tuple:
         """The chosen optimum's stages: the full mesh, then ``DirectCollocation`` on the

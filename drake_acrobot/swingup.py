@@ -304,10 +304,10 @@ def plan_swingup(
             progress(f"strategy: {described}")
         with worker_pool(strategy, executor) as pool:
             found = search(problem, strategy, refiner, pool, progress)
-            answer, stages, optima = _polish(problem, strategy, name, refiner, found, pool,
-                                             progress)
+            problem, answer, stages, optima, notes = _polish(problem, strategy, name, refiner,
+                                                             found, progress)
         tolerance = strategy.mesh_tolerance
-        notes = () if strategy.budget_s is None else (
+        notes += () if strategy.budget_s is None else (
             f"the time budget of {strategy.budget_s:g} s ran {found.budget_rounds} round(s) of "
             f"new starts and hops: on another machine or under another load, another number "
             f"of rounds may fit and the plan may differ",)
@@ -344,41 +344,75 @@ def _answer(report: StageReport, status: str | None = None,
                    report.evaluations)
 
 
-def _polish(problem, strategy, name, refiner, found, pool, progress):
+def _polish(problem, strategy, name, refiner, found, progress):
     """Step 3 of the strategy: the cheapest optima (by their cost after the ranking mesh) get
     the full mesh, up to ``Strategy.polish_candidates`` of them until one's knots meet the
-    tolerance; the cheapest that meets it (else the one that came closest) is solved once more
-    on the plant, the next if that fails. If no start completed, the furthest start is reported
-    as failed. Returns (answer, every report, the optima found)."""
+    tolerance; where none's do, the same on twice the segments (:func:`_densified`). The
+    cheapest that meets it (else the one that came closest) is solved once more on the plant,
+    the next if that fails. If no start completed, the furthest start is reported as failed.
+    Returns (the problem planned, answer, every report, the optima found, notes)."""
     reports = list(found.reports)
     optima = distinct(found.candidates)
     summary = [_optimum(problem, c) for c in optima]
     mesh, final = strategy.polish_path()[:-1], strategy.polish_path()[-1:]
     polished = []  # (misses the tolerance, cost or worst error, order, candidate, reports)
     for k, c in enumerate(optima[: strategy.polish_candidates] if mesh else ()):
-        result = run_path(problem, (c.samples, None, c.label), mesh, strategy, refiner, name)
-        reports.extend(result)
-        if progress is not None:
-            for report in result:
-                progress(report.describe())
+        result = _run(problem, c, mesh, strategy, refiner, name, reports, progress)
         meets = "over the tolerance" not in result[-1].status
         polished.append((not meets, result[-1].cost if meets else _worst(problem, result[-1]),
                          k, c, result))
         if meets:
             break
-    rest = [(True, math.inf, k, c, ()) for k, c in enumerate(optima) if k >= len(polished)]
+    notes = ()
+    if polished and all(miss for miss, *_ in polished):
+        dense = _densified(problem, strategy, name, refiner, polished, reports, progress)
+        if dense is not None:
+            notes = (f"no optimum's knots came within the tolerance on the problem's "
+                     f"{problem.knots} knots; the plan is on {dense[0].knots}, twice the "
+                     f"segments (Strategy.densify)",)
+            problem, polished = dense[0], [dense[1]]
+    rest = [(True, math.inf, k, c, ()) for k, c in enumerate(optima)
+            if k not in {entry[2] for entry in polished}]
     for _, _, k, c, meshed in sorted(polished) + rest:
         samples = meshed[-1].samples if meshed else c.samples
-        result = run_path(problem, (samples, None, c.label), final, strategy, refiner, name)
-        reports.extend(result)
+        result = _run(problem, c, final, strategy, refiner, name, reports, None, samples)
         if progress is not None:
             progress(result[-1].describe())
         if result[-1].success:
             summary[k]["chosen"] = True
-            return _answer(result[-1]), tuple(reports), tuple(summary)
+            return problem, _answer(result[-1]), tuple(reports), tuple(summary), notes
     if optima:
-        return _answer(result[-1]), tuple(reports), tuple(summary)
-    return _failed(problem, reports), tuple(reports), tuple(summary)
+        return problem, _answer(result[-1]), tuple(reports), tuple(summary), notes
+    return problem, _failed(problem, reports), tuple(reports), tuple(summary), ()
+
+
+def _run(problem, candidate, stages, strategy, refiner, name, reports, progress,
+         samples=None):
+    """``run_path`` of ``stages`` from a candidate's knots (or ``samples``), its reports added
+    to ``reports`` and told to ``progress``."""
+    begin = (candidate.samples if samples is None else samples, None, candidate.label)
+    result = run_path(problem, begin, stages, strategy, refiner, name)
+    reports.extend(result)
+    if progress is not None:
+        for report in result:
+            progress(report.describe())
+    return result
+
+
+def _densified(problem, strategy, name, refiner, polished, reports, progress):
+    """``Strategy.densify``: the polished optima, cheapest first, resampled onto twice the
+    segments and meshed, until one's knots meet the tolerance. Returns (the problem on
+    those knots, its polished entry) or None (none does, or more than ``MAX_KNOTS``)."""
+    knots = 2 * problem.knots - 1
+    path = strategy.densify_path(knots)
+    if not path or knots > MAX_KNOTS:
+        return None
+    dense = replace(problem, knots=knots)
+    for _, _, k, c, _ in sorted(polished, key=lambda entry: entry[2]):
+        result = _run(dense, c, path, strategy, refiner, name, reports, progress)
+        if result[-1].stage == "mesh" and "over the tolerance" not in result[-1].status:
+            return dense, (False, result[-1].cost, k, c, result)
+    return None
 
 
 def _worst(problem, report: StageReport) -> float:

@@ -354,6 +354,50 @@ def test_a_free_duration_is_held_at_the_longest_until_the_last_stage(monkeypatch
     assert durations == [6.0, 6.0, 6.0, None]  # held at the start's, then free
 
 
+def _scripted_mesh(monkeypatch, meets):
+    """The mesh scripted: its knots meet the tolerance on a grid of ``knots`` iff
+    ``meets(knots)``."""
+    def mesh(problem, samples, stage, strategy, label):
+        knots = len(samples[0])
+        status = "kept the knots" + ("" if meets(knots) else " (over the tolerance 0.01)")
+        return [StageReport("mesh", label, knots, "ipopt", "numpy", True, status,
+                            float(samples[1][0, 0]), 0.0, None, 0, samples)]
+    monkeypatch.setattr(strategy_module, "_mesh", mesh)
+
+
+DENSE = dict(seed_starts=2, local_rounds=0, workers=1, windings=(0,), s_windings=(),
+             duration_continuation=None, continuations=((None, 1.0),))
+
+
+@pytest.mark.parametrize("dense_meets", [True, False])
+def test_knots_that_miss_everywhere_are_planned_on_twice_the_segments(monkeypatch,
+                                                                      dense_meets):
+    script = Script(monkeypatch, lambda label, stage, knots, limited:  # two optima
+                    50.0 + int(label.split()[1].rstrip(",")))
+    _scripted_mesh(monkeypatch, lambda knots: dense_meets and knots == 81)
+    plan = plan_swingup(PROBLEM, solver="snopt", strategy=Strategy(**DENSE))
+    dense = [c for c in script.calls if c[2] == 81]
+    assert dense[0][1] == "refine" and dense[0][5]  # resampled at the chain's own limits
+    if dense_meets:
+        assert plan.knots == 81 and plan.problem.knots == 81
+        assert [c[2] for c in script.calls if c[1] == "final"] == [81]
+        assert any("on 81, twice the segments" in n for n in plan.notes)
+    else:  # every optimum tried on 81 knots too, then the plan keeps the problem's
+        assert len(plan.optima) == 2 and len(dense) == 2
+        assert plan.knots == 41 and plan.problem.knots == 41
+        assert not any("Strategy.densify" in n for n in plan.notes)
+
+
+def test_densify_off_keeps_the_problem_knots(monkeypatch):
+    script = Script(monkeypatch, lambda label, stage, knots, limited: 50.0)
+    _scripted_mesh(monkeypatch, lambda knots: False)
+    plan = plan_swingup(PROBLEM, solver="snopt", strategy=Strategy(**DENSE, densify=False))
+    assert plan.knots == 41 and not any(c[2] == 81 for c in script.calls)
+    assert Strategy(densify=False).densify_path(81) == ()
+    with pytest.raises(ProblemError, match="densify"):
+        Strategy(densify=1)
+
+
 def test_only_promising_optima_are_ranked(monkeypatch):
     # ranking mesh scripted: an optimum's ranked cost is its uniform cost minus 1
     table = {j: full_path(cost) for j, cost in enumerate((50.0, 90.0, 99.0, 101.0, 400.0), 1)}
