@@ -285,7 +285,7 @@ def main(argv=None) -> int:
         knots_ok = plan.knots_meet_tolerance is not False
         if np.isfinite(ratio):  # else neither plan re-solves accurately: no reference
             ratios.append((ratio, knots_ok))
-        print(f"{name:<44} {problem.knots:>5} | {plan.duration_s:>5.2f} {plan.effort:>8.3f} "
+        print(f"{name:<44} {plan.knots:>5} | {plan.duration_s:>5.2f} {plan.effort:>8.3f} "
               f"{plan.knot_integration_error:>7.1e} {wall:>6.1f} | {ours:>8.3f} {ours_err:>7.1e} "
               f"| {ref:>8.3f} {ref_T:>5.2f} {ref_err:>7.1e} {deep_wall:>6.1f} | "
               f"{known:>8.3f} | {ratio:>6.3f} {verdict(ratio, knots_ok)}", flush=True)
