@@ -358,7 +358,7 @@ def _polish(problem, strategy, name, refiner, found, progress):
     polished = []  # (misses the tolerance, cost or worst error, order, candidate, reports)
     for k, c in enumerate(optima[: strategy.polish_candidates] if mesh else ()):
         result = _run(problem, c, mesh, strategy, refiner, name, reports, progress)
-        meets = "over the tolerance" not in result[-1].status
+        meets = _meets_tolerance(result[-1])
         polished.append((not meets, result[-1].cost if meets else _worst(problem, result[-1]),
                          k, c, result))
         if meets:
@@ -375,9 +375,7 @@ def _polish(problem, strategy, name, refiner, found, progress):
             if k not in {entry[2] for entry in polished}]
     for _, _, k, c, meshed in sorted(polished) + rest:
         samples = meshed[-1].samples if meshed else c.samples
-        result = _run(problem, c, final, strategy, refiner, name, reports, None, samples)
-        if progress is not None:
-            progress(result[-1].describe())
+        result = _run(problem, c, final, strategy, refiner, name, reports, progress, samples)
         if result[-1].success:
             summary[k]["chosen"] = True
             return problem, _answer(result[-1]), tuple(reports), tuple(summary), notes
@@ -408,11 +406,16 @@ def _densified(problem, strategy, name, refiner, polished, reports, progress):
     if not path or knots > MAX_KNOTS:
         return None
     dense = replace(problem, knots=knots)
-    for _, _, k, c, _ in sorted(polished, key=lambda entry: entry[2]):
+    for _, _, k, c, _ in polished:  # in the optima's order: cheapest first
         result = _run(dense, c, path, strategy, refiner, name, reports, progress)
-        if result[-1].stage == "mesh" and "over the tolerance" not in result[-1].status:
+        if result[-1].stage == "mesh" and _meets_tolerance(result[-1]):
             return dense, (False, result[-1].cost, k, c, result)
     return None
+
+
+def _meets_tolerance(mesh: StageReport) -> bool:
+    """Whether a mesh stage kept knots within its tolerance (its status says when not)."""
+    return "over the tolerance" not in mesh.status
 
 
 def _worst(problem, report: StageReport) -> float:
