@@ -313,7 +313,7 @@ def cmd_swingup(args) -> int:
     if plan.knots_meet_tolerance is False:
         print(f"drake-acrobot: warning: a segment misses its next knot by "
               f"{plan.knot_integration_error:.3g} (> --mesh-tolerance {plan.knot_tolerance:g}) "
-              f"when integrated on its own; more --knots help", file=sys.stderr)
+              f"when integrated on its own; more --knots or --starts may help", file=sys.stderr)
     if run.landed is False:
         print("drake-acrobot: the closed loop did not end upright", file=sys.stderr)
         return EXIT_CHECK_FAILED

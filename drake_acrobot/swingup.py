@@ -365,12 +365,17 @@ def _polish(problem, strategy, name, refiner, found, progress):
             break
     notes = ()
     if polished and all(miss for miss, *_ in polished):
-        dense = _densified(problem, strategy, name, refiner, polished, reports, progress)
+        tried, dense = _densified(problem, strategy, name, refiner, polished, reports,
+                                  progress)
         if dense is not None:
             notes = (f"no optimum's knots came within the tolerance on the problem's "
                      f"{problem.knots} knots; the plan is on {dense[0].knots}, twice the "
                      f"segments (Strategy.densify)",)
             problem, polished = dense[0], [dense[1]]
+        elif tried:
+            notes = (f"no optimum's knots came within the tolerance on the problem's "
+                     f"{problem.knots} knots, nor on {tried} (Strategy.densify): the plan "
+                     f"is on {problem.knots} and misses it",)
     rest = [(True, math.inf, k, c, ()) for k, c in enumerate(optima)
             if k not in {entry[2] for entry in polished}]
     for _, _, k, c, meshed in sorted(polished) + rest:
@@ -399,18 +404,19 @@ def _run(problem, candidate, stages, strategy, refiner, name, reports, progress,
 
 def _densified(problem, strategy, name, refiner, polished, reports, progress):
     """``Strategy.densify``: the polished optima, cheapest first, resampled onto twice the
-    segments and meshed, until one's knots meet the tolerance. Returns (the problem on
-    those knots, its polished entry) or None (none does, or more than ``MAX_KNOTS``)."""
+    segments and meshed, until one's knots meet the tolerance. Returns (the knots tried, or
+    None where densify is off or they would exceed ``MAX_KNOTS``; (the problem on those
+    knots, its polished entry), or None where no optimum's knots meet it there either)."""
     knots = 2 * problem.knots - 1
     path = strategy.densify_path(knots)
     if not path or knots > MAX_KNOTS:
-        return None
+        return None, None
     dense = replace(problem, knots=knots)
     for _, _, k, c, _ in polished:  # in the optima's order: cheapest first
         result = _run(dense, c, path, strategy, refiner, name, reports, progress)
         if result[-1].stage == "mesh" and _meets_tolerance(result[-1]):
-            return dense, (False, result[-1].cost, k, c, result)
-    return None
+            return knots, (dense, (False, result[-1].cost, k, c, result))
+    return knots, None
 
 
 def _meets_tolerance(mesh: StageReport) -> bool:

@@ -385,7 +385,7 @@ def test_knots_that_miss_everywhere_are_planned_on_twice_the_segments(monkeypatc
     else:  # every optimum tried on 81 knots too, then the plan keeps the problem's
         assert len(plan.optima) == 2 and len(dense) == 2
         assert plan.knots == 41 and plan.problem.knots == 41
-        assert not any("Strategy.densify" in n for n in plan.notes)
+        assert any("nor on 81 (Strategy.densify)" in n for n in plan.notes)
 
 
 def test_densify_off_keeps_the_problem_knots(monkeypatch):
@@ -393,6 +393,7 @@ def test_densify_off_keeps_the_problem_knots(monkeypatch):
     _scripted_mesh(monkeypatch, lambda knots: False)
     plan = plan_swingup(PROBLEM, solver="snopt", strategy=Strategy(**DENSE, densify=False))
     assert plan.knots == 41 and not any(c[2] == 81 for c in script.calls)
+    assert not any("Strategy.densify" in n for n in plan.notes)
     assert Strategy(densify=False).densify_path(81) == ()
     with pytest.raises(ProblemError, match="densify"):
         Strategy(densify=1)
