@@ -3,7 +3,8 @@
 For each problem and a target cost (the best accurate optimum known, ``--target`` or the
 table in ``docs/benchmarks.md``), in one run:
 
-* the package: ``plan_swingup`` with the default strategy, ``--repeats`` times; a plan counts
+* the package: ``plan_swingup`` with the default strategy (``--quick``: ``QUICK``, fewer
+  starts and no local search, as the CLI's ``--quick``), ``--repeats`` times; a plan counts
   if its accurate cost (re-solved on the fine grid, :func:`quality.accurate_cost`) is within
   1 % of the target; its time to quality is the median wall time of the plans that count
   ("never" if none does);
@@ -25,6 +26,7 @@ Needs the ``bench`` extra (``pip install -e '.[bench]'``; Crocoddyl: the pins in
     python benchmarks/time_to_quality.py --problem 4 --target 53.99 --starts 24
     python benchmarks/time_to_quality.py --problem 4 --target 53.99 --peers crocoddyl
     python benchmarks/time_to_quality.py --free 2 6 --target 26.96
+    python benchmarks/time_to_quality.py --problem 4 --target 53.99 --quick
 """
 
 from __future__ import annotations
@@ -44,6 +46,7 @@ from quality import accurate_cost  # noqa: E402
 
 from drake_acrobot import default_params  # noqa: E402
 from drake_acrobot.params import DEFAULT_MESH_TOLERANCE  # noqa: E402
+from drake_acrobot.strategy import DEFAULT_STRATEGY, QUICK  # noqa: E402
 from drake_acrobot.swingup import SwingUpProblem, plan_swingup  # noqa: E402
 from drake_acrobot.transcription import hermite_trajectories  # noqa: E402
 
@@ -164,6 +167,8 @@ def main(argv=None) -> int:
     parser.add_argument("--starts", type=int, default=24)
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--peers", nargs="+", choices=sorted(PEERS), default=["casadi"])
+    parser.add_argument("--quick", action="store_true",
+                        help="the package's QUICK strategy instead of the default")
     args = parser.parse_args(argv)
     if args.free and "crocoddyl" in args.peers:
         parser.error("--free: Crocoddyl's horizon is a fixed number of steps; use --peers casadi")
@@ -177,7 +182,7 @@ def main(argv=None) -> int:
     ours = []
     for _ in range(args.repeats):
         begin = time.perf_counter()
-        plan = plan_swingup(problem)
+        plan = plan_swingup(problem, strategy=QUICK if args.quick else DEFAULT_STRATEGY)
         wall = time.perf_counter() - begin
         cost, err = accurate_cost(problem, plan)
         ours.append((wall, cost))
@@ -185,8 +190,9 @@ def main(argv=None) -> int:
               f"(err {err:.1e})", flush=True)
     hits_ours = [w for w, c in ours if c <= within]
     t_ours = statistics.median(hits_ours) if hits_ours else float("inf")
+    package = "package (quick)" if args.quick else "package"
     summary = [f"# {args.links}-link {label}, target {args.target:g} (within 1 %: "
-               f"<= {within:.3f}): package {t_ours:.2f} s ({len(hits_ours)}/{len(ours)} plans "
+               f"<= {within:.3f}): {package} {t_ours:.2f} s ({len(hits_ours)}/{len(ours)} plans "
                f"within; cheapest {min(c for _, c in ours):.3f})"]
     for name in args.peers:
         total, hits, best = peer_time(name, problem, within, args.starts, args.seed)
