@@ -199,8 +199,10 @@ class StageReport:
     restart it belongs to (``start``, a label; None for the plan's own stages), its grid,
     solver, model ("numpy": :mod:`drake_acrobot.transcription`; "plant": ``DirectCollocation``
     on the plant), outcome, cost (the transcription's objective), wall time (s), IPOPT
-    iterations (None for other solvers), function evaluations, and the knots it ended on
-    (``samples``: t (K,), x (K, nx), u (K, nu); not compared, not shown)."""
+    iterations (None for other solvers), function evaluations, the knots it ended on
+    (``samples``: t (K,), x (K, nx), u (K, nu); not compared, not shown), and, for a mesh
+    stage's own report, whether its kept knots meet the mesh tolerance (``within_tolerance``;
+    None for every other report)."""
 
     stage: str
     start: str | None
@@ -214,6 +216,7 @@ class StageReport:
     iterations: int | None
     evaluations: int
     samples: tuple | None = field(default=None, repr=False, compare=False)
+    within_tolerance: bool | None = None
 
     @classmethod
     def of(cls, stage: str, start: str | None, knots: int, solver: str, model: str, out,

@@ -833,7 +833,7 @@ def _mesh(problem, samples, stage: Mesh, strategy: Strategy, label):
         f"kept the knots of worst segment error {worst:.3g} after {len(reports)} move(s)"
         f"{'' if worst <= stage.tolerance else f' (over the tolerance {stage.tolerance:g})'}",
         objective(problem, kept[0], kept[2]), sum(r.solve_time_s for r in reports), None,
-        sum(r.evaluations for r in reports), kept)
+        sum(r.evaluations for r in reports), kept, within_tolerance=worst <= stage.tolerance)
     return reports + [summary]
 
 

@@ -420,8 +420,8 @@ def _densified(problem, strategy, name, refiner, polished, reports, progress):
 
 
 def _meets_tolerance(mesh: StageReport) -> bool:
-    """Whether a mesh stage kept knots within its tolerance (its status says when not)."""
-    return "over the tolerance" not in mesh.status
+    """Whether a mesh stage kept knots within its tolerance."""
+    return mesh.within_tolerance is True
 
 
 def _worst(problem, report: StageReport) -> float:

@@ -361,7 +361,8 @@ def _scripted_mesh(monkeypatch, meets):
         knots = len(samples[0])
         status = "kept the knots" + ("" if meets(knots) else " (over the tolerance 0.01)")
         return [StageReport("mesh", label, knots, "ipopt", "numpy", True, status,
-                            float(samples[1][0, 0]), 0.0, None, 0, samples)]
+                            float(samples[1][0, 0]), 0.0, None, 0, samples,
+                            within_tolerance=meets(knots))]
     monkeypatch.setattr(strategy_module, "_mesh", mesh)
 
 
@@ -409,7 +410,7 @@ def test_only_promising_optima_are_ranked(monkeypatch):
         ranked.append(label)
         cost = next(v for (s, k, lim), v in table[int(label.split()[1])].items() if lim)
         return [StageReport("mesh", label, 41, "ipopt", "numpy", True, "kept the knots", cost - 1,
-                            0.0, None, 0, samples)]
+                            0.0, None, 0, samples, within_tolerance=True)]
 
     monkeypatch.setattr(strategy_module, "_mesh", mesh)
     plan = plan_swingup(PROBLEM, solver="snopt", strategy=Strategy(

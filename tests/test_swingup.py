@@ -307,6 +307,7 @@ def test_a_mesh_move_that_fails_is_retried_half_as_far_then_the_rounds_end(monke
     assert np.allclose(asked[2], 0.5 * (asked[0] + moved))  # the retry goes half as far
     assert np.array_equal(reports[-1].samples[0], asked[0])  # the better knots are kept
     assert "over the tolerance" in reports[-1].status  # 0.5 > 0.01: said so
+    assert reports[-1].within_tolerance is False
 
 
 def test_default_plan_knots_satisfy_the_dynamics():
