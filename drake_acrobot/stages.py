@@ -60,11 +60,20 @@ class Refine:
 class Mesh:
     """Move the knots (same count) until every segment, integrated on its own, lands within
     ``tolerance`` (rad, rad/s) of the next knot, in at most ``rounds`` moves, each re-solved by
-    ``solver`` (a failed move is retried half as far); the best mesh is kept."""
+    ``solver`` (a failed move is retried half as far); the best mesh is kept. ``restart``:
+    where the moves end over the tolerance and one of them passed through knots at least
+    ``RESTART_GAIN`` cheaper than those kept (a cheaper optimum a moved grid found), move the
+    knots once more from those, ``rounds`` moves more."""
 
     tolerance: float = DEFAULT_MESH_TOLERANCE
     rounds: int = 8
     solver: str = "ipopt"
+    restart: bool = False
+
+
+RESTART_GAIN = 0.01
+"""How much cheaper (a fraction of the kept knots' objective) a mesh move's knots must be for
+``Mesh.restart`` to move on from them: the quality margin the plans aim at."""
 
 
 @dataclass(frozen=True)

@@ -61,7 +61,18 @@ from .errors import ProblemError
 from .params import DEFAULT_MESH_TOLERANCE
 from .pumping import pumping_family, pumping_guess
 from .solvers import solve_program
-from .stages import Final, Hop, Mesh, Refine, Seed, StageReport, Start, Warp, add_sine_modes
+from .stages import (
+    RESTART_GAIN,
+    Final,
+    Hop,
+    Mesh,
+    Refine,
+    Seed,
+    StageReport,
+    Start,
+    Warp,
+    add_sine_modes,
+)
 from .transcription import HermiteSimpson, hermite_trajectories
 
 __all__ = ["DEFAULT_STRATEGY", "PLAIN", "Strategy", "equidistribute", "knot_schedule",
@@ -211,6 +222,10 @@ class Strategy:
             note says so (measured: random acrobots 13 and 20 of docs/benchmarks.md, whose
             best-known optima wind the elbow in an S, miss by 0.08 and 0.07 on 49 knots and
             land within 0.01 on 97). False: the plan keeps the problem's knots, missing.
+        mesh_restart: the full mesh (polish and densify) restarts once from a move's knots
+            ``RESTART_GAIN`` cheaper than those it kept, where its moves end over the
+            tolerance (:attr:`Mesh.restart`: re-solves on moved grids sometimes slide into a
+            cheaper optimum whose error the next move has not yet brought down).
         workers: processes; None: one per available core; 1: all in this process.
         use_seed: False: no strategy, one solve from the straight line (``PLAIN``).
         quadratic_cost: fixed duration: the plant's effort cost as plain quadratics.
@@ -251,6 +266,7 @@ class Strategy:
     rank_candidates: int | None = None
     polish_candidates: int = 3
     densify: bool = True
+    mesh_restart: bool = True
     workers: int | None = None
     use_seed: bool = True
     quadratic_cost: bool = True
@@ -288,8 +304,10 @@ class Strategy:
                 and v > 0 for v in self.hop_sigmas):
             raise ProblemError(f"Strategy.hop_sigmas must be finite amplitudes > 0 (rad), "
                                f"got {self.hop_sigmas!r}")
-        if not isinstance(self.densify, bool):
-            raise ProblemError(f"Strategy.densify must be True or False, got {self.densify!r}")
+        for name in ("densify", "mesh_restart"):
+            if not isinstance(getattr(self, name), bool):
+                raise ProblemError(f"Strategy.{name} must be True or False, "
+                                   f"got {getattr(self, name)!r}")
         if self.refiner is not None and self.refiner not in REFINERS:
             raise ProblemError(f"Strategy.refiner must be None or one of {', '.join(REFINERS)}, "
                                f"got {self.refiner!r}")
@@ -480,11 +498,12 @@ class Strategy:
         (``rank_mesh_rounds`` moves); ``()`` where ``mesh_tolerance`` is None."""
         return self.mesh_path(self.rank_mesh_rounds)
 
-    def mesh_path(self, rounds: int) -> tuple:
-        """``(Mesh of up to rounds moves,)``, or ``()`` where ``mesh_tolerance`` is None."""
+    def mesh_path(self, rounds: int, restart: bool = False) -> tuple:
+        """``(Mesh of up to rounds moves,)``, or ``()`` where ``mesh_tolerance`` is None;
+        ``restart`` (and ``mesh_restart``): :attr:`Mesh.restart`."""
         if self.mesh_tolerance is None:
             return ()
-        return (Mesh(self.mesh_tolerance, rounds, MESH_SOLVER),)
+        return (Mesh(self.mesh_tolerance, rounds, MESH_SOLVER, restart and self.mesh_restart),)
 
     def densify_path(self, knots: int) -> tuple:
         """What an optimum whose knots miss the tolerance goes through on ``knots`` knots
@@ -493,13 +512,13 @@ class Strategy:
         if not self.densify or self.mesh_tolerance is None:
             return ()
         return (Refine(knots, None, None, self.tolerance, 1.0, hold_duration=True),
-                *self.mesh_path(self.mesh_rounds))
+                *self.mesh_path(self.mesh_rounds, restart=True))
 
     def polish_path(self) -> tuple:
         """The chosen optimum's stages: the full mesh, then ``DirectCollocation`` on the
         plant."""
-        return self.mesh_path(self.mesh_rounds) + (Final(None, self.max_iterations,
-                                                         self.tolerance),)
+        return self.mesh_path(self.mesh_rounds, restart=True) + (
+            Final(None, self.max_iterations, self.tolerance),)
 
     def starts(self, problem, first: int, count: int) -> list[Start]:
         """Starts ``first .. first + count - 1``: ``seed_starts`` winding the first elbow,
@@ -610,7 +629,8 @@ def _stage_name(stage) -> str:
         free += ", T held" if stage.hold_duration else ""
         return f"{type(stage).__name__}({stage.knots or 'all'}{limit}{free})"
     if isinstance(stage, Mesh):
-        return f"Mesh({stage.tolerance:g}, {stage.rounds} moves)"
+        restart = ", restart" if stage.restart else ""
+        return f"Mesh({stage.tolerance:g}, {stage.rounds} moves{restart})"
     return "Final(plant)"
 
 
@@ -799,16 +819,44 @@ def _mesh(problem, samples, stage: Mesh, strategy: Strategy, label):
     """Move the knots until every segment integrates to within ``stage.tolerance`` of the
     next knot, or ``stage.rounds`` moves are spent; a move whose re-solve fails is retried
     half as far, and if that fails too the rounds end. The mesh with the smallest worst
-    segment error is kept; a free duration is held at its optimum while the knots move.
+    segment error is kept; a free duration is held at its optimum while the knots move. With
+    ``stage.restart``, rounds that end over the tolerance, having passed through knots
+    ``RESTART_GAIN`` cheaper than those kept, run once more from those.
 
     Returns the moves' reports and, last, the stage's own: its status says what was kept, its
     cost is the kept knots' objective, its ``samples`` are the kept knots (those it
     started from if no move did better, on their uniform grid)."""
-    p = problem.params
+    fixed = with_duration(problem, float(samples[0][-1]))
+    reports, best = _mesh_rounds(fixed, samples, stage, strategy, label)
+    restarted = ""
+    if stage.restart and best[0] > stage.tolerance:
+        kept_cost = objective(problem, best[1][0], best[1][2])
+        moves = [(objective(problem, r.samples[0], r.samples[2]), r) for r in reports
+                 if r.success and r.samples is not None]
+        cheapest = min(moves, key=lambda m: m[0], default=(math.inf, None))
+        if cheapest[0] < (1.0 - RESTART_GAIN) * kept_cost:
+            more, again = _mesh_rounds(fixed, cheapest[1].samples, stage, strategy, label)
+            reports += more
+            restarted = (f", {len(more)} of them from a move's knots of cost {cheapest[0]:.4g} "
+                         f"(Mesh.restart)")
+            best = min(best, again, key=lambda b: b[0])
+    worst, kept = best
+    summary = StageReport(
+        "mesh", label, len(kept[0]), stage.solver, "numpy", True,
+        f"kept the knots of worst segment error {worst:.3g} after {len(reports)} move(s)"
+        f"{restarted}"
+        f"{'' if worst <= stage.tolerance else f' (over the tolerance {stage.tolerance:g})'}",
+        objective(problem, kept[0], kept[2]), sum(r.solve_time_s for r in reports), None,
+        sum(r.evaluations for r in reports), kept, within_tolerance=worst <= stage.tolerance)
+    return reports + [summary]
+
+
+def _mesh_rounds(fixed, samples, stage: Mesh, strategy: Strategy, label):
+    """Up to ``stage.rounds`` moves from ``samples`` on ``fixed`` (the duration held); returns
+    (the moves' reports, (the smallest worst segment error met, those knots))."""
     current = samples
-    errors = knot_integration_errors(p, *current)
-    best = (float(np.max(errors)), current, None)
-    fixed = with_duration(problem, float(current[0][-1]))
+    errors = knot_integration_errors(fixed.params, *current)
+    best = (float(np.max(errors)), current)
     reports = []
     for _ in range(stage.rounds):
         if np.max(errors) <= stage.tolerance:
@@ -826,15 +874,8 @@ def _mesh(problem, samples, stage: Mesh, strategy: Strategy, label):
                 break
         current, errors = candidate, candidate_errors
         if np.max(errors) < best[0]:
-            best = (float(np.max(errors)), current, report)
-    worst, kept, _ = best
-    summary = StageReport(
-        "mesh", label, len(kept[0]), stage.solver, "numpy", True,
-        f"kept the knots of worst segment error {worst:.3g} after {len(reports)} move(s)"
-        f"{'' if worst <= stage.tolerance else f' (over the tolerance {stage.tolerance:g})'}",
-        objective(problem, kept[0], kept[2]), sum(r.solve_time_s for r in reports), None,
-        sum(r.evaluations for r in reports), kept, within_tolerance=worst <= stage.tolerance)
-    return reports + [summary]
+            best = (float(np.max(errors)), current)
+    return reports, best
 
 
 def _mesh_move(problem, strategy, stage: Mesh, samples, times, label):

@@ -88,7 +88,9 @@ def test_every_start_runs_the_declared_path():
                     Refine(41, None, None, 1e-8, None),
                     Refine(41, None, strategy_module.CONTINUATION_ITERATIONS, 1e-8, 1.0))
     assert strategy.rank_path() == (Mesh(0.01, 2, "ipopt"),)
-    assert strategy.polish_path() == (Mesh(0.01, 8, "ipopt"), Final(None, 1000, 1e-8))
+    assert strategy.polish_path() == (Mesh(0.01, 8, "ipopt", True), Final(None, 1000, 1e-8))
+    assert Strategy(mesh_restart=False).polish_path()[0] == Mesh(0.01, 8, "ipopt")
+    assert not strategy.rank_path()[0].restart and strategy.densify_path(81)[-1].restart
     text = strategy.describe(PROBLEM)
     assert ("Seed(11, no limit) -> Refine(21, no limit) -> Refine(41, no limit) -> Refine(41)"
             in text)
@@ -398,6 +400,8 @@ def test_densify_off_keeps_the_problem_knots(monkeypatch):
     assert Strategy(densify=False).densify_path(81) == ()
     with pytest.raises(ProblemError, match="densify"):
         Strategy(densify=1)
+    with pytest.raises(ProblemError, match="mesh_restart"):
+        Strategy(mesh_restart="yes")
 
 
 def test_only_promising_optima_are_ranked(monkeypatch):

@@ -281,6 +281,52 @@ def test_the_mesh_keeps_the_best_knots_it_finds():
     assert t[0] == 0.0 and t[-1] == pytest.approx(4.0) and np.all(np.diff(t) > 0)
 
 
+@pytest.mark.parametrize("restart, cheaper_u, restarts", [(True, 2.0, True),
+                                                         (False, 2.0, False),
+                                                         (True, 2.99, False)])
+def test_a_mesh_restarts_from_a_cheaper_move_where_its_rounds_end_over_the_tolerance(
+        monkeypatch, restart, cheaper_u, restarts):
+    # Scripted: the start (knots 0, effort 36) misses; move 1 (knots 1) halves the error;
+    # move 2 (knots 2) is cheaper but less accurate; moves from knots 2 meet the tolerance.
+    import drake_acrobot.strategy as strategy_module
+    from drake_acrobot.stages import RESTART_GAIN, Mesh
+
+    problem = SwingUpProblem(default_params(2), knots=5)
+    t = np.linspace(0.0, 4.0, 5)
+
+    def knots(mark, u):
+        x = np.zeros((5, 4))
+        x[0, 0] = mark
+        return (t, x, np.full((5, 1), u))
+
+    worst = {0: 0.5, 1: 0.2, 2: 0.3, 3: 0.005}
+    monkeypatch.setattr(strategy_module, "knot_integration_errors",
+                        lambda _p, _t, x, _u: np.r_[worst[int(x[0, 0])], np.zeros(3)])
+    began = []
+
+    def scripted(_problem, _strategy, _stage, current, times, label):
+        began.append(int(current[1][0, 0]))
+        mark = min(len(began), 3)  # moves 1, 2, then (from knots 2) 3
+        out = knots(mark, 3.0 if mark == 1 else cheaper_u)
+        report = StageReport("mesh", label, 5, "ipopt", "numpy", True, "scripted", 0.0, 0.0,
+                             None, 0, out)
+        return report, out, np.r_[worst[mark], np.zeros(3)]
+
+    monkeypatch.setattr(strategy_module, "_mesh_move", scripted)
+    reports = strategy_module._mesh(problem, knots(0, 3.0), Mesh(0.01, 2, "ipopt", restart),
+                                    Strategy(), "x")
+    kept = reports[-1]
+    assert 3.0**2 * 4.0 * (1 - RESTART_GAIN) > cheaper_u**2 * 4.0 or not restarts
+    if restarts:  # once more from move 2's knots, which then meet the tolerance
+        assert began == [0, 1, 2] and kept.within_tolerance is True
+        assert int(kept.samples[1][0, 0]) == 3 and kept.cost == pytest.approx(16.0)
+        assert "Mesh.restart" in kept.status
+    else:  # the knots of the smallest error are kept, over the tolerance, and it says so
+        assert began == [0, 1] and kept.within_tolerance is False
+        assert int(kept.samples[1][0, 0]) == 1 and kept.cost == pytest.approx(36.0)
+        assert "over the tolerance" in kept.status
+
+
 def test_a_mesh_move_that_fails_is_retried_half_as_far_then_the_rounds_end(monkeypatch):
     import drake_acrobot.strategy as strategy_module
     from drake_acrobot.stages import Mesh
