@@ -63,7 +63,7 @@ class Mesh:
     ``solver`` (a failed move is retried half as far); the best mesh is kept. ``restart``:
     where the moves end over the tolerance and one of them passed through knots at least
     ``RESTART_GAIN`` cheaper than those kept (a cheaper optimum a moved grid found), move the
-    knots once more from those, ``rounds`` moves more."""
+    knots once more from those, up to half as many moves more (at least one)."""
 
     tolerance: float = DEFAULT_MESH_TOLERANCE
     rounds: int = 8

@@ -821,7 +821,7 @@ def _mesh(problem, samples, stage: Mesh, strategy: Strategy, label):
     half as far, and if that fails too the rounds end. The mesh with the smallest worst
     segment error is kept; a free duration is held at its optimum while the knots move. With
     ``stage.restart``, rounds that end over the tolerance, having passed through knots
-    ``RESTART_GAIN`` cheaper than those kept, run once more from those.
+    ``RESTART_GAIN`` cheaper than those kept, run once more from those (half as many).
 
     Returns the moves' reports and, last, the stage's own: its status says what was kept, its
     cost is the kept knots' objective, its ``samples`` are the kept knots (those it
@@ -835,7 +835,8 @@ def _mesh(problem, samples, stage: Mesh, strategy: Strategy, label):
                  if r.success and r.samples is not None]
         cheapest = min(moves, key=lambda m: m[0], default=(math.inf, None))
         if cheapest[0] < (1.0 - RESTART_GAIN) * kept_cost:
-            more, again = _mesh_rounds(fixed, cheapest[1].samples, stage, strategy, label)
+            half = replace(stage, rounds=max(1, stage.rounds // 2))
+            more, again = _mesh_rounds(fixed, cheapest[1].samples, half, strategy, label)
             reports += more
             restarted = (f", {len(more)} of them from a move's knots of cost {cheapest[0]:.4g} "
                          f"(Mesh.restart)")
