@@ -354,6 +354,9 @@ def test_a_mesh_move_that_fails_is_retried_half_as_far_then_the_rounds_end(monke
     assert np.array_equal(reports[-1].samples[0], asked[0])  # the better knots are kept
     assert "over the tolerance" in reports[-1].status  # 0.5 > 0.01: said so
     assert reports[-1].within_tolerance is False
+    saved = reports[-1].to_dict()  # as result.json's stages list it
+    assert saved["within_tolerance"] is False and "samples" not in saved
+    assert reports[0].to_dict()["within_tolerance"] is None  # a move's own report
 
 
 def test_default_plan_knots_satisfy_the_dynamics():
