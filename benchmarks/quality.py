@@ -28,6 +28,8 @@ may then have moved to an optimum the plan itself is not).
 
 Problems: the note's 2-link acrobot at 4 s and 6 s and with a free duration of 2-6 s, the
 same three for the 3-link (``--links 3``), longer point-mass chains at 4 s (``--links N``),
+the note's chain at 4 s with tighter effort limits (``--torque-limits 5 6 7``: rows
+``2-link 4 s |u|<=5`` ..., which the issue found the package could not plan at all),
 ``--random`` other 2-link acrobots (seeded masses 0.5-2 kg, lengths 0.5-1.5 m, torque limits
 6-15 N*m, their default duration and knots), and
 ``--chains``: the other chains of ``benchmarks/chains.py`` at the package's defaults (Drake's
@@ -37,6 +39,7 @@ point-mass chains).
     python benchmarks/quality.py --random 20 --only random   # about 100 minutes on 2 cores
     python benchmarks/quality.py --random 20 --only random --rows 9 12   # two of them
     python benchmarks/quality.py --only default --links 3
+    python benchmarks/quality.py --only limits --torque-limits 5 6 7
     python benchmarks/quality.py --only default --links 3 --no-deep   # stored references only
     python benchmarks/quality.py --only chains --chains drake_acrobot dfki_acrobot chain_4link
 """
@@ -45,6 +48,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import re
 import statistics
 import time
 from dataclasses import replace
@@ -78,10 +82,11 @@ REFERENCE = Path(__file__).parent / "reference"
 
 def reference_path(name: str) -> Path:
     """The stored best-known knots of row ``name``: ``benchmarks/reference/<stem>.csv``, the
-    stem the row's name with ``_`` for spaces, a random acrobot's its name up to its
+    stem the row's name with ``_`` for spaces and signs (``2-link_4_s_u_5`` for
+    ``2-link 4 s |u|<=5``), a random acrobot's its name up to its
     parameters (``random_9``; its header's ``# row:`` line names the whole row)."""
     stem = name.split(" m=")[0] if name.startswith("random ") else name
-    return REFERENCE / f"{stem.replace(' ', '_')}.csv"
+    return REFERENCE / (re.sub(r"[^\w.-]+", "_", stem) + ".csv")
 
 
 def stored_row(path: Path) -> str | None:
@@ -193,8 +198,9 @@ def verdict(ratio: float, knots_ok: bool) -> str:
     return "yes" if knots_ok else "NO (knots)"
 
 
-def problems(links: int, random: int, seed: int, chains=()):
-    """(name, problem) of every row."""
+def problems(links: int, random: int, seed: int, chains=(), limits=()):
+    """(name, problem) of every row; ``limits``: the note's chain at 4 s once more with each of
+    these effort limits (N*m), the tight ones the issue found unplanned."""
     rows = []
     if links in (2, 3):  # the note's acrobots: the issue's three problems each
         p = default_params(links)
@@ -204,6 +210,7 @@ def problems(links: int, random: int, seed: int, chains=()):
                                                              max_duration=6.0))]
     else:
         rows.append((f"{links}-link 4 s", SwingUpProblem(default_params(links))))
+    rows += [with_limit(*rows[0], limit) for limit in limits]
     rng = np.random.default_rng(seed)
     for k in range(random):
         p = AcrobotParams(masses=tuple(rng.uniform(0.5, 2.0, 2).round(2)),
@@ -215,21 +222,35 @@ def problems(links: int, random: int, seed: int, chains=()):
     return rows
 
 
+def with_limit(name: str, problem, limit: float):
+    """Row ``name`` with every effort limit ``limit`` N*m instead: (``name |u|<=limit``, it)."""
+    return (f"{name} |u|<={limit:g}",
+            replace(problem, params=replace(problem.params, torque_limit=limit)))
+
+
 DURATIONS = {"4": 0, "6": 1, "free": 2}
 """The note's acrobots' rows of :func:`problems` by duration."""
 
 
 def problem_named(words: list[str], seed: int):
-    """(name, problem) of one row named on a command line: ``2-link|3-link [4|6|free]``
-    (4 s if no duration), ``random K`` (the random acrobot K of ``seed``), ``chain NAME``;
-    ValueError if there is none."""
-    kind, rest = words[0], words[1:]
+    """(name, problem) of one row named on a command line: ``2-link|3-link [4|6|free]
+    [|u|<=L]`` (4 s if no duration; the effort limit L N*m instead of the chain's),
+    ``random K`` (the random acrobot K of ``seed``), ``chain NAME``; a row's own name (its
+    words, "s" included) names it too; ValueError if there is none."""
+    kind, rest = words[0], [w for w in words[1:] if w not in ("s", "2-6")]
+    limit = rest.pop()[len("|u|<="):] if rest and rest[-1].startswith("|u|<=") else None
     duration = rest[0] if rest else "4"
-    if kind in ("2-link", "3-link") and duration in DURATIONS:
-        return problems(int(kind[0]), 0, seed)[DURATIONS[duration]]
-    if kind == "random" and rest and rest[0].isdigit() and int(rest[0]) >= 1:
+    if kind in ("2-link", "3-link") and duration in DURATIONS and len(rest) <= 1:
+        row = problems(int(kind[0]), 0, seed)[DURATIONS[duration]]
+        if limit is None:
+            return row
+        try:
+            return with_limit(*row, float(limit))
+        except ValueError as error:
+            raise ValueError(f"unknown problem {' '.join(words)!r}: {error}") from None
+    if kind == "random" and rest and rest[0].isdigit() and int(rest[0]) >= 1 and limit is None:
         return problems(2, int(rest[0]), seed)[3 + int(rest[0]) - 1]
-    if kind == "chain" and rest:
+    if kind == "chain" and rest and limit is None:
         return f"chain {rest[0]}", chain_problem(rest[0])
     raise ValueError(f"unknown problem {' '.join(words)!r}")
 
@@ -241,7 +262,9 @@ def main(argv=None) -> int:
     parser.add_argument("--seed", type=int, default=7)
     parser.add_argument("--chains", nargs="+", default=(),
                         choices=["drake_acrobot", "dfki_acrobot", "chain_4link", "chain_5link"])
-    parser.add_argument("--only", choices=["default", "random", "chains"],
+    parser.add_argument("--torque-limits", type=float, nargs="+", default=(), metavar="L",
+                        help="rows of the note's chain at 4 s with these effort limits, N*m")
+    parser.add_argument("--only", choices=["default", "limits", "random", "chains"],
                         help="only these rows")
     parser.add_argument("--no-deep", action="store_true",
                         help="no deep search: the best known is the stored reference's "
@@ -249,13 +272,15 @@ def main(argv=None) -> int:
     parser.add_argument("--rows", type=int, nargs="+",
                         help="of the random acrobots, only these (1-based)")
     args = parser.parse_args(argv)
-    rows = problems(args.links, args.random, args.seed, args.chains)
+    rows = problems(args.links, args.random, args.seed, args.chains,
+                    args.torque_limits)
     if args.rows:
         picked = {f"random {k} " for k in args.rows}
         rows = [r for r in rows if not r[0].startswith("random")
                 or r[0].startswith(tuple(picked))]
     if args.only is not None:
-        kinds = {"default": lambda n: not n.startswith(("random", "chain ")),
+        kinds = {"default": lambda n: not n.startswith(("random", "chain ")) and "|" not in n,
+                 "limits": lambda n: not n.startswith(("random", "chain ")) and "|" in n,
                  "random": lambda n: n.startswith("random"),
                  "chains": lambda n: n.startswith("chain ")}
         rows = [r for r in rows if kinds[args.only](r[0])]

@@ -27,6 +27,7 @@ Needs the ``bench`` extra (``pip install -e '.[bench]'``; Crocoddyl: the pins in
     python benchmarks/time_to_quality.py --problem 4 --target 53.99 --peers crocoddyl
     python benchmarks/time_to_quality.py --free 2 6 --target 26.96
     python benchmarks/time_to_quality.py --problem 4 --target 53.99 --quick
+    python benchmarks/time_to_quality.py --problem 4 --torque-limit 5 --target 77.60
 """
 
 from __future__ import annotations
@@ -36,6 +37,7 @@ import math
 import statistics
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -161,6 +163,8 @@ def main(argv=None) -> int:
     parser.add_argument("--problem", type=float, default=4.0, help="the fixed duration, s")
     parser.add_argument("--free", type=float, nargs=2, metavar=("LO", "HI"),
                         help="a free duration in [LO, HI] s instead (CasADi only)")
+    parser.add_argument("--torque-limit", type=float, metavar="L",
+                        help="every effort limit L N*m instead of the chain's (10)")
     parser.add_argument("--target", type=float, required=True,
                         help="the best accurate optimum known, N^2 m^2 s")
     parser.add_argument("--repeats", type=int, default=3)
@@ -172,12 +176,20 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     if args.free and "crocoddyl" in args.peers:
         parser.error("--free: Crocoddyl's horizon is a fixed number of steps; use --peers casadi")
+    params = default_params(args.links)
+    if args.torque_limit is not None:
+        try:
+            params = replace(params, torque_limit=args.torque_limit)
+        except ValueError as error:
+            parser.error(f"--torque-limit: {error}")
     if args.free:
-        problem = SwingUpProblem(default_params(args.links), duration=None,
-                                 min_duration=args.free[0], max_duration=args.free[1])
+        problem = SwingUpProblem(params, duration=None, min_duration=args.free[0],
+                                 max_duration=args.free[1])
     else:
-        problem = SwingUpProblem(default_params(args.links), duration=args.problem)
+        problem = SwingUpProblem(params, duration=args.problem)
     label = f"free {args.free[0]:g}-{args.free[1]:g} s" if args.free else f"{args.problem:g} s"
+    if args.torque_limit is not None:
+        label += f" |u|<={args.torque_limit:g}"
     within = 1.01 * args.target
     ours = []
     for _ in range(args.repeats):

@@ -1,6 +1,7 @@
 """The stored best-known knots of ``benchmarks/reference/`` belong to the rows that read them."""
 
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -16,6 +17,26 @@ def test_a_random_acrobot_reads_the_file_named_by_its_number():
     name = quality.problem_named(["random", "9"], 7)[0]
     assert quality.reference_path(name).name == "random_9.csv"
     assert quality.reference_path("3-link 4 s").name == "3-link_4_s.csv"
+
+
+def test_a_row_with_a_tight_limit_is_the_note_chain_with_that_limit_and_names_itself():
+    rows = dict(quality.problems(2, 0, 7, limits=(5.0,)))
+    name = "2-link 4 s |u|<=5"
+    problem = rows[name]
+    plain = rows["2-link 4 s"]
+    assert problem.params.torque_limit == (5.0,)
+    assert replace(problem.params, torque_limit=10.0) == plain.params
+    assert (problem.duration, problem.knots) == (plain.duration, plain.knots)
+    assert quality.problem_named(name.split(), 7) == (name, problem)
+    assert quality.problem_named(["2-link", "4", "|u|<=5"], 7)[0] == name
+    assert quality.reference_path(name).name == "2-link_4_s_u_5.csv"
+
+
+@pytest.mark.parametrize("words", [["2-link", "4", "|u|<=-1"], ["2-link", "4", "|u|<=x"],
+                                   ["random", "9", "|u|<=5"], ["2-link", "4", "6"]])
+def test_an_unknown_row_is_refused_by_name(words):
+    with pytest.raises(ValueError, match="unknown problem"):
+        quality.problem_named(words, 7)
 
 
 @pytest.mark.parametrize("path", STORED, ids=lambda p: p.name)
