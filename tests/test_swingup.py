@@ -382,6 +382,18 @@ def test_a_quick_3link_plan_knots_satisfy_the_dynamics():
 
 
 @pytest.mark.slow
+@pytest.mark.parametrize("limit", [5.0, 6.0, 7.0])
+def test_the_note_chain_plans_at_tight_effort_limits(limit):
+    # The issue found no plan at all at 4 s with 5, 6 or 7 N*m: the default strategy plans
+    # each within its limit, its knots within the tolerance.
+    params = replace(default_params(2), torque_limit=limit)
+    plan = plan_swingup(SwingUpProblem(params))
+    assert plan.success, plan.status
+    assert plan.knots_meet_tolerance, plan.knot_integration_error
+    assert plan.boundary_error < 1e-6 and np.max(np.abs(plan.u)) <= limit + 1e-9
+
+
+@pytest.mark.slow
 @pytest.mark.parametrize("solver", ["snopt", "nlopt"])
 def test_default_3link_plan_knots_satisfy_the_dynamics(solver):
     plan = plan_swingup(SwingUpProblem(default_params(3)), solver=solver)
