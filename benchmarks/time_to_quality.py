@@ -27,7 +27,7 @@ Needs the ``bench`` extra (``pip install -e '.[bench]'``; Crocoddyl: the pins in
     python benchmarks/time_to_quality.py --problem 4 --target 53.99 --peers crocoddyl
     python benchmarks/time_to_quality.py --free 2 6 --target 26.96
     python benchmarks/time_to_quality.py --problem 4 --target 53.99 --quick
-    python benchmarks/time_to_quality.py --problem 4 --torque-limit 5 --target 77.60
+    python benchmarks/time_to_quality.py --problem 4 --torque-limit 5 --target 77.095
 """
 
 from __future__ import annotations
