@@ -17,7 +17,8 @@ strategy, every step of it data (:mod:`drake_acrobot.stages`):
    caller passes (a Dask client's runs them on a cluster). If none completes, rounds of more
    starts run (``Strategy.retry_rounds``, until one completes a path), with a longer seed
    budget, every start also solved at the chain's own effort limits from the seed on (the
-   step from an unlimited optimum down to a tight limit is what fails most).
+   step from an unlimited optimum down to a tight limit is what fails most); the first
+   retry round also starts from the pumping rollouts where the first round had none.
 2. *local search*: the cheapest distinct optima are retimed (:class:`Warp`: the same swings,
    earlier or later) and re-solved on the problem's grid, for a few rounds while that finds
    cheaper ones: optima of this problem differ largely in the timing of the same motion, and
@@ -138,7 +139,9 @@ class Strategy:
             first elbow's windings alone ended at 104.1).
         pumping_starts: the first round also starts from energy-pumping rollouts
             (:func:`drake_acrobot.pumping.pumping_family`), each without and with the last
-            elbow a revolution out and back (:meth:`starts`); None: :meth:`pumps`.
+            elbow a revolution out and back (:meth:`starts`); None: :meth:`pumps`, and
+            where they are not in the first round, in the first retry round
+            (:meth:`retry_pumps`).
         seed: random seed of the perturbations.
         seed_max_iterations: IPOPT's cap per seed; None: :meth:`seed_iterations_for`.
         seed_tolerance: constraint tolerance of the seeds.
@@ -369,6 +372,25 @@ class Strategy:
         without them (and would run 24 paths more)."""
         return _by_links(self.pumping_starts, problem, False, True)
 
+    def retry_pumps(self, problem) -> bool:
+        """Whether the first retry round (no start of the first round completed) also starts
+        from the pumping rollouts: by default (``pumping_starts`` None) where the first round
+        has none. A pumping rollout keeps within the effort limits, and the paths that fail
+        are those whose step down to a tight limit fails. Measured (docs/benchmarks.md,
+        stop 33): 2 links, random acrobot 19 reaches its best known 118.64 by one (every
+        first-round path fails at its 8.9 N*m); in the first round they would double a
+        2-link plan's time and cost random acrobot 20 its basin (1.116)."""
+        return self.pumping_starts is None and not self.pumps(problem)
+
+    def retry_first(self, problem, round_: int) -> int:
+        """The number of retry round ``round_``'s first new start (0-based; ``round_`` =
+        the rounds run: the first start after them): after the first round's starts and
+        the earlier rounds', the first round's pumping starts (:meth:`retry_pumps`) among
+        them."""
+        pumped = len(self.pumping_family(problem)) if round_ > 0 and \
+            self.retry_pumps(problem) else 0
+        return self.starts_for(problem) + round_ * self.retry_starts + pumped
+
     def follows_lineages(self, problem) -> bool:
         """``local_lineages``, or by default for more than two links (with the pumping
         starts: 3 links, 4 s, their optima crowd out the start whose retimings descend to
@@ -410,11 +432,22 @@ class Strategy:
         return self.first_elbow_starts(problem) + len(self.s_windings_for(problem))
 
     def pumping_laws(self, problem) -> list:
-        """The pumping starts' laws, each twice (without and with the last elbow's winding);
-        empty without ``pumping_starts``."""
-        if not self.pumps(problem):
-            return []
+        """The first round's pumping starts' laws (:meth:`pumping_family`); empty without
+        ``pumping_starts``."""
+        return self.pumping_family(problem) if self.pumps(problem) else []
+
+    def pumping_family(self, problem) -> list:
+        """Every pumping start's law, each twice (without and with the last elbow's
+        winding)."""
         return [law for law in pumping_family(problem.params.n_inputs) for _ in range(2)]
+
+    def pumping_starts_at(self, problem, first: int) -> list[Start]:
+        """The pumping starts numbered from ``first``, one per :meth:`pumping_family` law,
+        every other one winding the last elbow a revolution; a free duration's at its
+        longest."""
+        duration = None if problem.duration is not None else problem.max_duration
+        return [Start(first + k, k % 2, duration, joint=problem.params.n_links - 1, pump=law)
+                for k, law in enumerate(self.pumping_family(problem))]
 
     def seed_iterations_for(self, problem) -> int:
         """IPOPT's cap per seed of ``problem`` (see docs/benchmarks.md for the measurements):
@@ -534,14 +567,11 @@ class Strategy:
         s_range = range(first_elbow - len(s_windings), first_elbow)
         further_elbows = range(first_elbow, self._perturbed_starts(problem))
         per_elbow = 2 * len(self.elbow_windings)
-        pumping = self.pumping_laws(problem)
         pumping_range = range(self._perturbed_starts(problem), self.starts_for(problem))
+        pumping = self.pumping_starts_at(problem, pumping_range.start) if pumping_range else []
         for j in range(first, first + count):
             if j in pumping_range:
-                k = j - pumping_range.start
-                duration = None if problem.duration is not None else problem.max_duration
-                out.append(Start(j, k % 2, duration, joint=problem.params.n_links - 1,
-                                 pump=pumping[k]))
+                out.append(pumping[j - pumping_range.start])
                 continue
             if j in further_elbows:
                 k = j - first_elbow
@@ -1166,21 +1196,26 @@ def _now() -> float:
 def _retry(problem, strategy: Strategy, refiner: str, run, round_: int, earlier, capped,
            say) -> list:
     """Retry round ``round_`` (0-based): ``retry_starts`` new starts (those after the first
-    round's and the earlier retries'), ``capped`` (paths whose seed hit its cap) again, and with
+    round's and the earlier retries'; in the first, with :meth:`Strategy.retry_pumps`, the
+    pumping starts too), ``capped`` (paths whose seed hit its cap) again, and with
     :meth:`Strategy.retries_at_limits` the new starts and ``earlier`` ones at the chain's own
     limits, every seed with ``RETRY_SEED_FACTOR`` times the cap; returns the complete paths."""
     retry = replace(strategy, seed_max_iterations=math.ceil(
         RETRY_SEED_FACTOR * strategy.seed_iterations_for(problem)))
-    first = strategy.starts_for(problem) + round_ * strategy.retry_starts
+    first = strategy.retry_first(problem, round_)
     new = retry.starts(problem, first, strategy.retry_starts)
+    pumps = (retry.pumping_starts_at(problem, first + len(new))
+             if round_ == 0 and strategy.retry_pumps(problem) else [])
     at_limits = strategy.retries_at_limits(problem)
-    more = [replace(s, retry=True) for s in capped + new]
+    more = [replace(s, retry=True)  # the pumping starts as in a first round: every continuation
+            for s in [*capped, *new, *strategy.with_continuations(problem, pumps)]]
     if at_limits:
-        more += [replace(s, retry=True, at_limits=True) for s in [*earlier, *new]]
+        more += [replace(s, retry=True, at_limits=True) for s in [*earlier, *new, *pumps]]
     if say is not None:
         say(f"no start reached {problem.knots} knots; retry round {round_ + 1} of "
             f"{strategy.retry_rounds}: {len(more)} more paths ({len(capped)} capped seeds "
-            f"again, starts {first + 1}-{first + len(new)}"
+            f"again, starts {first + 1}-{first + len(new) + len(pumps)}"
+            f"{f' ({len(pumps)} pumping)' if pumps else ''}"
             f"{', and those at the effort limits' if at_limits else ''}) "
             f"with seeds capped at {retry.seed_iterations_for(problem)} iterations")
     return run([(problem, s, retry.search_path(problem, s), retry, refiner, None)
@@ -1194,7 +1229,7 @@ def _budget_rounds(problem, strategy: Strategy, refiner: str, begin: float, run,
     less than ``budget_s`` has passed since ``begin``; a round's new cheapest is retimed.
     ``ranked``: the search's ranked optima, which ``run`` extends; ``retries``: the retry
     rounds whose starts come first. Returns the rounds run."""
-    first = strategy.starts_for(problem) + retries * strategy.retry_starts
+    first = strategy.retry_first(problem, retries)
     hops = strategy.hops
     round_ = 0
     while (elapsed := _now() - begin) < strategy.budget_s:

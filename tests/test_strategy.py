@@ -28,7 +28,8 @@ from drake_acrobot.swingup import SwingUpProblem, plan_swingup
 
 PROBLEM = SwingUpProblem(default_params(2), knots=41, duration=4.0)
 SCRIPTED = dict(mesh_tolerance=None, workers=1, windings=(0,),  # the flow alone, plain labels
-                s_windings=(), duration_continuation=None, continuations=((None, 1.0),))
+                s_windings=(), duration_continuation=None, continuations=((None, 1.0),),
+                pumping_starts=False)
 
 
 class Script:
@@ -177,6 +178,40 @@ def test_the_retry_also_solves_every_start_at_the_effort_limits(monkeypatch):
     at_limits = [c for c in script.calls if "at the limits" in c[0]]
     assert at_limits and all(c[5] for c in at_limits)  # no stage of theirs drops the limits
     assert plan.success and plan.optima[0]["found_by"] == "start 2, at the limits (retry)"
+
+
+def test_the_first_retry_round_also_starts_from_the_pumping_rollouts_where_none_did(
+        monkeypatch):
+    def rule(label, stage, knots, limited):  # only a pumping start of the retry completes
+        return 40.0 if "pumping -1, upright from 0.5 T (retry)" in label else None
+
+    script = Script(monkeypatch, rule)
+    settings = dict(SCRIPTED, pumping_starts=None)  # the default: none in the first round
+    strategy = Strategy(seed_starts=2, retry_starts=1, retry_rounds=2, local_rounds=0,
+                        retry_at_limits=False, **settings)
+    assert not strategy.pumps(PROBLEM) and strategy.retry_pumps(PROBLEM)
+    plan = plan_swingup(PROBLEM, solver="snopt", strategy=strategy)
+    pumped = [f"start {4 + k}, pumping {sign}, upright from {blend} T{turn} (retry)"
+              for k, (sign, blend, turn) in enumerate(
+                  (sign, blend, turn) for sign in ("+1", "-1") for blend in ("0.5", "0.75")
+                  for turn in ("", ", elbow +1 turn"))]
+    assert script.labels("seed")[:11] == ["start 1", "start 2", "start 3 (retry)", *pumped]
+    assert plan.success and plan.optima[0]["found_by"] == pumped[4]
+    assert strategy.retry_first(PROBLEM, 1) == 2 + 1 + 8  # round 2 numbers after them
+    # they run every effort-limit continuation, as a first round's starts do
+    more = Script(monkeypatch, rule)
+    plan_swingup(PROBLEM, solver="snopt", strategy=replace(
+        strategy, continuations=((None, 1.0), (2.0, 1.0))))
+    assert [label for label in more.labels("seed") if "pumping" in label] == [
+        *pumped, *(label.replace(" (retry)", ", limits x2 -> x1 (retry)") for label in pumped)]
+    # where the first round pumps, or pumping is off, the retry adds none
+    three = SwingUpProblem(default_params(3), knots=41)
+    assert not strategy.retry_pumps(three) and strategy.pumps(three)
+    assert not Strategy(pumping_starts=False).retry_pumps(PROBLEM)
+    assert not Strategy(pumping_starts=True).retry_pumps(PROBLEM)
+    off = Script(monkeypatch, rule)
+    plan_swingup(PROBLEM, solver="snopt", strategy=replace(strategy, pumping_starts=False))
+    assert not any("pumping" in label for label in off.labels("seed"))
 
 
 @pytest.mark.parametrize("problem, settings", [
