@@ -367,9 +367,10 @@ class Strategy:
 
     def pumps(self, problem) -> bool:
         """``pumping_starts``, or by default for more than two links. Measured
-        (docs/benchmarks.md, stop 27): 3 links, 6 s, the pumping starts' optima descend to
-        39.9 where the default's other starts end at 65.9; 2 links stay at their best known
-        without them (and would run 24 paths more)."""
+        (docs/benchmarks.md): 3 links, 6 s, the pumping starts' optima descend to 39.9 where
+        the default's other starts end at 65.9 (stop 27); 2 links, they take random acrobots
+        9 and 19 to their best known but random 20 out of its (1.116), in twice the time
+        (24 paths more; stop 33): there they run in the retry (:meth:`retry_pumps`)."""
         return _by_links(self.pumping_starts, problem, False, True)
 
     def retry_pumps(self, problem) -> bool:
