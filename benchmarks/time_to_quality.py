@@ -1,13 +1,16 @@
 """Time to quality: the package's default plan against an expert's multi-start in CasADi.
 
-For each problem and a target cost (the best accurate optimum known, ``--target`` or the
-table in ``docs/benchmarks.md``), in one run:
+For each problem (the note's chain by ``--links``, ``--problem`` and ``--torque-limit``, or
+any row of ``quality.py`` by ``--row``, e.g. ``--row random 9``) and a target cost (the best
+accurate optimum known: ``--target``, else the row's stored knots in
+``benchmarks/reference/``), in one run:
 
 * the package: ``plan_swingup`` with the default strategy (``--quick``: ``QUICK``, fewer
   starts and no local search, as the CLI's ``--quick``), ``--repeats`` times; a plan counts
   if its accurate cost (re-solved on the fine grid, :func:`quality.accurate_cost`) is within
   1 % of the target; its time to quality is the median wall time of the plans that count
-  ("never" if none does);
+  ("never" if none does); a row with no target known (none given, none stored) is timed
+  and its plans counted, nothing scored (is there a plan at all, for either side?);
 * CasADi: the same Hermite-Simpson transcription with an exact Hessian
   (:mod:`casadi_hs`, IPOPT), from ``--starts`` random initial guesses (the straight line plus
   smooth perturbations, N(0, 1) rad on 3 sine modes per angle, seeded; with ``--free LO HI``
@@ -28,6 +31,8 @@ Needs the ``bench`` extra (``pip install -e '.[bench]'``; Crocoddyl: the pins in
     python benchmarks/time_to_quality.py --free 2 6 --target 26.96
     python benchmarks/time_to_quality.py --problem 4 --target 53.99 --quick
     python benchmarks/time_to_quality.py --problem 4 --torque-limit 5 --target 77.095
+    python benchmarks/time_to_quality.py --row random 9 --repeats 1
+    python benchmarks/time_to_quality.py --row random 1 --repeats 1
 """
 
 from __future__ import annotations
@@ -44,7 +49,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from quality import accurate_cost  # noqa: E402
+from quality import accurate_cost, best_known, problem_named  # noqa: E402
 
 from drake_acrobot import default_params  # noqa: E402
 from drake_acrobot.params import DEFAULT_MESH_TOLERANCE  # noqa: E402
@@ -121,7 +126,7 @@ PEERS = {"casadi": casadi_start, "crocoddyl": crocoddyl_start}
 
 def peer_time(name, problem, within, starts, seed):
     """Run a peer from ``starts`` random guesses; return (total s, hits, cheapest accurate
-    cost, nan if no start planned)."""
+    cost, nan if no start planned, how many starts planned)."""
     if name == "crocoddyl":
         from crocoddyl_peer import model_residual
 
@@ -131,7 +136,7 @@ def peer_time(name, problem, within, starts, seed):
             raise SystemExit("crocoddyl: the peer's model disagrees with the package's; "
                              "install the pins of benchmarks/crocoddyl_peer.py")
     rng = np.random.default_rng(seed)
-    total, hits, best = 0.0, 0, float("nan")
+    total, hits, best, plans = 0.0, 0, float("nan"), 0
     for j in range(starts):
         seconds, plan, note = PEERS[name](problem, random_guess(problem, rng))
         total += seconds
@@ -139,11 +144,12 @@ def peer_time(name, problem, within, starts, seed):
         if plan is not None:
             hermite_trajectories(problem.params, plan.t, plan.x, plan.u)  # finite knots
             cost, _ = accurate_cost(problem, plan)
+            plans += 1
             hits += cost <= within
             if cost < best or math.isnan(best):  # a failed re-solve (nan) replaces no cost
                 best = cost
         print(f"{name} start {j + 1}: {seconds:5.2f} s, {note}, accurate {cost:.3f}", flush=True)
-    return total, hits, best
+    return total, hits, best, plans
 
 
 def ratio(ours: float, peer: float) -> str:
@@ -157,25 +163,9 @@ def ratio(ours: float, peer: float) -> str:
     return f"{ours / peer:.2f}"
 
 
-def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--links", type=int, default=2)
-    parser.add_argument("--problem", type=float, default=4.0, help="the fixed duration, s")
-    parser.add_argument("--free", type=float, nargs=2, metavar=("LO", "HI"),
-                        help="a free duration in [LO, HI] s instead (CasADi only)")
-    parser.add_argument("--torque-limit", type=float, metavar="L",
-                        help="every effort limit L N*m instead of the chain's (10)")
-    parser.add_argument("--target", type=float, required=True,
-                        help="the best accurate optimum known, N^2 m^2 s")
-    parser.add_argument("--repeats", type=int, default=3)
-    parser.add_argument("--starts", type=int, default=24)
-    parser.add_argument("--seed", type=int, default=1)
-    parser.add_argument("--peers", nargs="+", choices=sorted(PEERS), default=["casadi"])
-    parser.add_argument("--quick", action="store_true",
-                        help="the package's QUICK strategy instead of the default")
-    args = parser.parse_args(argv)
-    if args.free and "crocoddyl" in args.peers:
-        parser.error("--free: Crocoddyl's horizon is a fixed number of steps; use --peers casadi")
+def note_chain(args, parser) -> tuple[str, SwingUpProblem]:
+    """(label, problem) of the note's chain that ``--links``, ``--problem``, ``--free`` and
+    ``--torque-limit`` name."""
     params = default_params(args.links)
     if args.torque_limit is not None:
         try:
@@ -190,29 +180,80 @@ def main(argv=None) -> int:
     label = f"free {args.free[0]:g}-{args.free[1]:g} s" if args.free else f"{args.problem:g} s"
     if args.torque_limit is not None:
         label += f" |u|<={args.torque_limit:g}"
-    within = 1.01 * args.target
+    return f"{args.links}-link {label}", problem
+
+
+def target_of(name: str, problem, given: float | None) -> float:
+    """The target cost: ``given``, else the accurate cost of the row's stored knots (for a
+    free duration, also of the same chain's at its longest; nan if none are stored: nothing
+    to score against)."""
+    return given if given is not None else best_known(problem, name, {})
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--links", type=int, default=2)
+    parser.add_argument("--problem", type=float, default=4.0, help="the fixed duration, s")
+    parser.add_argument("--free", type=float, nargs=2, metavar=("LO", "HI"),
+                        help="a free duration in [LO, HI] s instead (CasADi only)")
+    parser.add_argument("--torque-limit", type=float, metavar="L",
+                        help="every effort limit L N*m instead of the chain's (10)")
+    parser.add_argument("--row", nargs="+", metavar="WORD",
+                        help="a row of quality.py instead (its random acrobots of its seed 7), "
+                             "e.g. --row random 9, --row 3-link 6")
+    parser.add_argument("--target", type=float,
+                        help="the best accurate optimum known, N^2 m^2 s (default: the "
+                             "row's stored reference, if any)")
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--starts", type=int, default=24)
+    parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--peers", nargs="+", choices=sorted(PEERS), default=["casadi"])
+    parser.add_argument("--quick", action="store_true",
+                        help="the package's QUICK strategy instead of the default")
+    args = parser.parse_args(argv)
+    if args.row:
+        try:
+            name, problem = problem_named(args.row, 7)
+        except ValueError as error:
+            parser.error(f"--row: {error}")
+    else:
+        name, problem = note_chain(args, parser)
+    if free_bounds(problem) and "crocoddyl" in args.peers:
+        parser.error("a free duration: Crocoddyl's horizon is a fixed number of steps; use "
+                     "--peers casadi")
+    target = target_of(name, problem, args.target)
+    within = 1.01 * target  # nan: no cost is within
     ours = []
     for _ in range(args.repeats):
         begin = time.perf_counter()
         plan = plan_swingup(problem, strategy=QUICK if args.quick else DEFAULT_STRATEGY)
         wall = time.perf_counter() - begin
-        cost, err = accurate_cost(problem, plan)
+        cost, err = accurate_cost(problem, plan) if plan.success else (math.nan, math.inf)
         ours.append((wall, cost))
-        print(f"package: {wall:6.2f} s, T = {plan.duration_s:.2f} s, accurate {cost:.3f} "
-              f"(err {err:.1e})", flush=True)
+        print(f"package: {wall:6.2f} s, {'planned' if plan.success else 'no plan'}, T = "
+              f"{plan.duration_s:.2f} s, accurate {cost:.3f} (err {err:.1e})", flush=True)
     hits_ours = [w for w, c in ours if c <= within]
     t_ours = statistics.median(hits_ours) if hits_ours else float("inf")
     package = "package (quick)" if args.quick else "package"
-    summary = [f"# {args.links}-link {label}, target {args.target:g} (within 1 %: "
-               f"<= {within:.3f}): {package} {t_ours:.2f} s ({len(hits_ours)}/{len(ours)} plans "
-               f"within; cheapest {min(c for _, c in ours):.3f})"]
-    for name in args.peers:
-        total, hits, best = peer_time(name, problem, within, args.starts, args.seed)
+    planned = [c for _, c in ours if np.isfinite(c)]
+    cheapest = f"{min(planned):.3f}" if planned else "none"
+    walls = ", ".join(f"{w:.1f}" for w, _ in ours)
+    if math.isnan(target):
+        summary = [f"# {name}, no target known: {package} planned {len(planned)}/{len(ours)} "
+                   f"(cheapest {cheapest}) in {walls} s"]
+    else:
+        summary = [f"# {name}, target {target:g} (within 1 %: <= {within:.3f}): {package} "
+                   f"{t_ours:.2f} s ({len(hits_ours)}/{len(ours)} plans within; cheapest "
+                   f"{cheapest})"]
+    for peer in args.peers:
+        total, hits, best, plans = peer_time(peer, problem, within, args.starts, args.seed)
         t_peer = total / hits if hits else float("inf")
-        summary.append(f"# {name}: {hits}/{args.starts} starts within (cheapest {best:.3f}), "
-                       f"{total:.2f} s in all, expected "
-                       f"{'never' if not hits else f'{t_peer:.2f} s'}; ratio package/{name} "
-                       f"{ratio(t_ours, t_peer)}")
+        scored = ("nothing to score" if math.isnan(target) else
+                  f"{hits}/{args.starts} starts within, expected "
+                  f"{'never' if not hits else f'{t_peer:.2f} s'}; ratio package/{peer} "
+                  f"{ratio(t_ours, t_peer)}")
+        summary.append(f"# {peer}: planned from {plans}/{args.starts} starts (cheapest "
+                       f"{best:.3f}), {total:.2f} s in all; {scored}")
     print("\n".join(summary))
     return 0
 

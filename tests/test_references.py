@@ -1,5 +1,6 @@
 """The stored best-known knots of ``benchmarks/reference/`` belong to the rows that read them."""
 
+import argparse
 import sys
 from dataclasses import replace
 from pathlib import Path
@@ -71,3 +72,30 @@ def test_a_reference_of_another_row_is_not_scored(tmp_path, monkeypatch):
 def test_a_plan_counts_as_within_only_with_its_knots_within_their_tolerance(
         ratio, knots_ok, expected):
     assert quality.verdict(ratio, knots_ok) == expected
+
+
+def _note_chain(**given):
+    """time_to_quality's (name, problem) of the note's chain, its options as given."""
+    import time_to_quality  # benchmarks/time_to_quality.py
+
+    args = argparse.Namespace(**{"links": 2, "problem": 4.0, "free": None,
+                                 "torque_limit": None, **given})
+    return time_to_quality.note_chain(args, argparse.ArgumentParser())
+
+
+@pytest.mark.parametrize("given", [{}, {"torque_limit": 5.0}, {"problem": 6.0},
+                                   {"free": (2.0, 6.0)}, {"links": 3}],
+                         ids=["4 s", "limit 5", "6 s", "free", "3 links"])
+def test_the_time_to_quality_names_the_note_chain_as_the_quality_table_does(given):
+    """So that its default target is the row's stored best known."""
+    name, problem = _note_chain(**given)
+    assert quality.problem_named(name.split(), 7) == (name, problem)
+
+
+def test_a_row_without_stored_knots_has_no_target_unless_one_is_given():
+    import time_to_quality
+
+    name, problem = quality.problem_named(["random", "1"], 7)
+    assert not quality.reference_path(name).exists()
+    assert np.isnan(time_to_quality.target_of(name, problem, None))
+    assert time_to_quality.target_of(name, problem, 99.5) == 99.5
