@@ -229,18 +229,19 @@ def main(argv=None) -> int:
         plan = plan_swingup(problem, strategy=QUICK if args.quick else DEFAULT_STRATEGY)
         wall = time.perf_counter() - begin
         cost, err = accurate_cost(problem, plan) if plan.success else (math.nan, math.inf)
-        ours.append((wall, cost))
+        ours.append((wall, cost, plan.success))
         print(f"package: {wall:6.2f} s, {'planned' if plan.success else 'no plan'}, T = "
               f"{plan.duration_s:.2f} s, accurate {cost:.3f} (err {err:.1e})", flush=True)
-    hits_ours = [w for w, c in ours if c <= within]
+    hits_ours = [w for w, c, _ in ours if c <= within]
     t_ours = statistics.median(hits_ours) if hits_ours else float("inf")
     package = "package (quick)" if args.quick else "package"
-    planned = [c for _, c in ours if np.isfinite(c)]
-    cheapest = f"{min(planned):.3f}" if planned else "none"
-    walls = ", ".join(f"{w:.1f}" for w, _ in ours)
+    accurate = [c for _, c, _ in ours if np.isfinite(c)]
+    cheapest = f"{min(accurate):.3f}" if accurate else "none"
+    walls = ", ".join(f"{w:.1f}" for w, _, _ in ours)
     if math.isnan(target):
-        summary = [f"# {name}, no target known: {package} planned {len(planned)}/{len(ours)} "
-                   f"(cheapest {cheapest}) in {walls} s"]
+        summary = [f"# {name}, no target known: {package} planned {sum(ok for *_, ok in ours)}/"
+                   f"{len(ours)} ({len(accurate)} re-solve accurately; cheapest {cheapest}) in "
+                   f"{walls} s"]
     else:
         summary = [f"# {name}, target {target:g} (within 1 %: <= {within:.3f}): {package} "
                    f"{t_ours:.2f} s ({len(hits_ours)}/{len(ours)} plans within; cheapest "

@@ -99,3 +99,26 @@ def test_a_row_without_stored_knots_has_no_target_unless_one_is_given():
     assert not quality.reference_path(name).exists()
     assert np.isnan(time_to_quality.target_of(name, problem, None))
     assert time_to_quality.target_of(name, problem, 99.5) == 99.5
+
+
+def test_the_time_to_quality_tells_a_plan_that_does_not_re_solve_from_no_plan(
+        monkeypatch, capsys):
+    """A row with no target: the package's plans are counted, and those that re-solve
+    accurately apart (scripted plans and peer; nothing is solved)."""
+    import time_to_quality
+
+    outcomes = iter([(True, (float("nan"), float("inf"))), (False, None), (True, (50.0, 1e-5))])
+
+    def plan(problem, strategy):
+        success, accurate = next(outcomes)
+        return argparse.Namespace(success=success, duration_s=4.0, accurate=accurate)
+
+    monkeypatch.setattr(time_to_quality, "plan_swingup", plan)
+    monkeypatch.setattr(time_to_quality, "accurate_cost", lambda problem, plan: plan.accurate)
+    monkeypatch.setattr(time_to_quality, "peer_time", lambda *args: (12.5, 0, float("nan"), 0))
+    assert time_to_quality.main(["--row", "random", "1", "--repeats", "3"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert ("no target known: package planned 2/3 (1 re-solve accurately; cheapest 50.000) "
+            "in ") in out[-2]
+    assert out[-1] == ("# casadi: planned from 0/24 starts (cheapest nan), 12.50 s in all; "
+                       "nothing to score")
