@@ -7,10 +7,11 @@ accurate optimum known: ``--target``, else the row's stored knots in
 
 * the package: ``plan_swingup`` with the default strategy (``--quick``: ``QUICK``, fewer
   starts and no local search, as the CLI's ``--quick``), ``--repeats`` times; a plan counts
-  if its accurate cost (re-solved on the fine grid, :func:`quality.accurate_cost`) is within
-  1 % of the target; its time to quality is the median wall time of the plans that count
-  ("never" if none does); a row with no target known (none given, none stored) is timed
-  and its plans counted, nothing scored (is there a plan at all, for either side?);
+  if its accurate cost (re-solved on the fine grid, :func:`quality.accurate_cost`, every
+  segment there within ``quality.ACCURATE``) is within 1 % of the target; its time to
+  quality is the median wall time of the plans that count ("never" if none does); a row
+  with no target known (none given, none stored) is timed and its plans counted, nothing
+  scored (is there a plan at all, for either side?);
 * CasADi: the same Hermite-Simpson transcription with an exact Hessian
   (:mod:`casadi_hs`, IPOPT), from ``--starts`` random initial guesses (the straight line plus
   smooth perturbations, N(0, 1) rad on 3 sine modes per angle, seeded; with ``--free LO HI``
@@ -49,7 +50,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from quality import accurate_cost, best_known, problem_named  # noqa: E402
+from quality import ACCURATE, accurate_cost, best_known, problem_named  # noqa: E402
 
 from drake_acrobot import default_params  # noqa: E402
 from drake_acrobot.params import DEFAULT_MESH_TOLERANCE  # noqa: E402
@@ -124,6 +125,14 @@ def crocoddyl_start(problem, guess):
 PEERS = {"casadi": casadi_start, "crocoddyl": crocoddyl_start}
 
 
+def scored_cost(problem, plan) -> tuple[float, float]:
+    """(accurate cost, worst segment error) of ``plan`` re-solved on the fine grid
+    (:func:`quality.accurate_cost`); the cost nan where that misses ``quality.ACCURATE``, as
+    the quality table scores no such plan."""
+    cost, err = accurate_cost(problem, plan)
+    return (cost if err <= ACCURATE else math.nan), err
+
+
 def peer_time(name, problem, within, starts, seed):
     """Run a peer from ``starts`` random guesses; return (total s, hits, cheapest accurate
     cost, nan if no start planned, how many starts planned)."""
@@ -143,7 +152,7 @@ def peer_time(name, problem, within, starts, seed):
         cost = float("nan")
         if plan is not None:
             hermite_trajectories(problem.params, plan.t, plan.x, plan.u)  # finite knots
-            cost, _ = accurate_cost(problem, plan)
+            cost, _ = scored_cost(problem, plan)
             plans += 1
             hits += cost <= within
             if cost < best or math.isnan(best):  # a failed re-solve (nan) replaces no cost
@@ -153,7 +162,10 @@ def peer_time(name, problem, within, starts, seed):
 
 
 def ratio(ours: float, peer: float) -> str:
-    """The ratio of two times to quality, saying which side never got there."""
+    """The ratio of two times to quality, saying which side never got there (nan: that side
+    was not run, ``--repeats 0`` or ``--starts 0``)."""
+    if math.isnan(ours) or math.isnan(peer):
+        return "- (not run)"
     if math.isinf(ours) and math.isinf(peer):
         return "none (neither reaches it)"
     if math.isinf(peer):
@@ -228,12 +240,12 @@ def main(argv=None) -> int:
         begin = time.perf_counter()
         plan = plan_swingup(problem, strategy=QUICK if args.quick else DEFAULT_STRATEGY)
         wall = time.perf_counter() - begin
-        cost, err = accurate_cost(problem, plan) if plan.success else (math.nan, math.inf)
+        cost, err = scored_cost(problem, plan) if plan.success else (math.nan, math.inf)
         ours.append((wall, cost, plan.success))
         print(f"package: {wall:6.2f} s, {'planned' if plan.success else 'no plan'}, T = "
               f"{plan.duration_s:.2f} s, accurate {cost:.3f} (err {err:.1e})", flush=True)
     hits_ours = [w for w, c, _ in ours if c <= within]
-    t_ours = statistics.median(hits_ours) if hits_ours else float("inf")
+    t_ours = statistics.median(hits_ours) if hits_ours else (float("inf") if ours else math.nan)
     package = "package (quick)" if args.quick else "package"
     accurate = [c for _, c, _ in ours if np.isfinite(c)]
     cheapest = f"{min(accurate):.3f}" if accurate else "none"
@@ -248,7 +260,7 @@ def main(argv=None) -> int:
                    f"{cheapest})"]
     for peer in args.peers:
         total, hits, best, plans = peer_time(peer, problem, within, args.starts, args.seed)
-        t_peer = total / hits if hits else float("inf")
+        t_peer = total / hits if hits else (float("inf") if args.starts else math.nan)
         scored = ("nothing to score" if math.isnan(target) else
                   f"{hits}/{args.starts} starts within, expected "
                   f"{'never' if not hits else f'{t_peer:.2f} s'}; ratio package/{peer} "

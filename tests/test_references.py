@@ -104,10 +104,12 @@ def test_a_row_without_stored_knots_has_no_target_unless_one_is_given():
 def test_the_time_to_quality_tells_a_plan_that_does_not_re_solve_from_no_plan(
         monkeypatch, capsys):
     """A row with no target: the package's plans are counted, and those that re-solve
-    accurately apart (scripted plans and peer; nothing is solved)."""
+    accurately (every fine segment within ACCURATE) apart (scripted plans and peer; nothing
+    is solved)."""
     import time_to_quality
 
-    outcomes = iter([(True, (float("nan"), float("inf"))), (False, None), (True, (50.0, 1e-5))])
+    outcomes = iter([(True, (float("nan"), float("inf"))), (False, None), (True, (50.0, 1e-5)),
+                     (True, (40.0, 5e-3))])  # the last's fine grid misses ACCURATE
 
     def plan(problem, strategy):
         success, accurate = next(outcomes)
@@ -116,9 +118,21 @@ def test_the_time_to_quality_tells_a_plan_that_does_not_re_solve_from_no_plan(
     monkeypatch.setattr(time_to_quality, "plan_swingup", plan)
     monkeypatch.setattr(time_to_quality, "accurate_cost", lambda problem, plan: plan.accurate)
     monkeypatch.setattr(time_to_quality, "peer_time", lambda *args: (12.5, 0, float("nan"), 0))
-    assert time_to_quality.main(["--row", "random", "1", "--repeats", "3"]) == 0
+    assert time_to_quality.main(["--row", "random", "1", "--repeats", "4"]) == 0
     out = capsys.readouterr().out.splitlines()
-    assert ("no target known: package planned 2/3 (1 re-solve accurately; cheapest 50.000) "
+    assert ("no target known: package planned 3/4 (1 re-solve accurately; cheapest 50.000) "
             "in ") in out[-2]
     assert out[-1] == ("# casadi: planned from 0/24 starts (cheapest nan), 12.50 s in all; "
                        "nothing to score")
+
+
+@pytest.mark.parametrize("ours, peer, expected", [
+    (5.0, 10.0, "0.50"), (5.0, float("inf"), "0 (never)"),
+    (float("inf"), 10.0, "inf (the package never)"),
+    (float("inf"), float("inf"), "none (neither reaches it)"),
+    (float("nan"), 10.0, "- (not run)"), (5.0, float("nan"), "- (not run)")])
+def test_the_time_to_quality_ratio_says_which_side_never_got_there_or_did_not_run(
+        ours, peer, expected):
+    import time_to_quality
+
+    assert time_to_quality.ratio(ours, peer) == expected
