@@ -176,7 +176,7 @@ def ratio(ours: float, peer: float) -> str:
 
 
 def note_chain(args, parser) -> tuple[str, SwingUpProblem]:
-    """(label, problem) of the note's chain that ``--links``, ``--problem``, ``--free`` and
+    """(row name, problem) of the note's chain that ``--links``, ``--problem``, ``--free`` and
     ``--torque-limit`` name."""
     params = default_params(args.links)
     if args.torque_limit is not None:

@@ -10,6 +10,7 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
 import quality  # noqa: E402  (benchmarks/quality.py)
+import time_to_quality  # noqa: E402  (benchmarks/time_to_quality.py)
 
 STORED = sorted(quality.REFERENCE.glob("*.csv"))
 
@@ -76,8 +77,6 @@ def test_a_plan_counts_as_within_only_with_its_knots_within_their_tolerance(
 
 def _note_chain(**given):
     """time_to_quality's (name, problem) of the note's chain, its options as given."""
-    import time_to_quality  # benchmarks/time_to_quality.py
-
     args = argparse.Namespace(**{"links": 2, "problem": 4.0, "free": None,
                                  "torque_limit": None, **given})
     return time_to_quality.note_chain(args, argparse.ArgumentParser())
@@ -93,8 +92,6 @@ def test_the_time_to_quality_names_the_note_chain_as_the_quality_table_does(give
 
 
 def test_a_row_without_stored_knots_has_no_target_unless_one_is_given():
-    import time_to_quality
-
     name, problem = quality.problem_named(["random", "1"], 7)
     assert not quality.reference_path(name).exists()
     assert np.isnan(time_to_quality.target_of(name, problem, None))
@@ -106,8 +103,6 @@ def test_the_time_to_quality_tells_a_plan_that_does_not_re_solve_from_no_plan(
     """A row with no target: the package's plans are counted, and those that re-solve
     accurately (every fine segment within ACCURATE) apart (scripted plans and peer; nothing
     is solved)."""
-    import time_to_quality
-
     outcomes = iter([(True, (float("nan"), float("inf"))), (False, None), (True, (50.0, 1e-5)),
                      (True, (40.0, 5e-3))])  # the last's fine grid misses ACCURATE
 
@@ -133,6 +128,4 @@ def test_the_time_to_quality_tells_a_plan_that_does_not_re_solve_from_no_plan(
     (float("nan"), 10.0, "- (not run)"), (5.0, float("nan"), "- (not run)")])
 def test_the_time_to_quality_ratio_says_which_side_never_got_there_or_did_not_run(
         ours, peer, expected):
-    import time_to_quality
-
     assert time_to_quality.ratio(ours, peer) == expected
