@@ -238,12 +238,29 @@ def problem_from_args(args, params):
     free = args.min_duration is not None or args.max_duration is not None
     if free and args.duration is not None:
         raise AcrobotError("give either --duration or --min-duration/--max-duration, not both")
+    turns, _ = _goal_turns(getattr(args, "goal_turns", None))
     return SwingUpProblem(
         params=params, knots=args.knots, duration=args.duration,
         min_duration=args.min_duration, max_duration=args.max_duration,
         duration_weight=args.duration_weight, angle_bound=args.angle_bound,
-        speed_bound=args.speed_bound,
+        speed_bound=args.speed_bound, goal_turns=turns,
     )
+
+
+def _goal_turns(values: list[str] | None) -> tuple[tuple[int, ...], tuple[int, ...] | None]:
+    """--goal-turns as (the problem's goal turns, the turns to search or None): ``any``
+    searches every elbow's -1, 0 and +1 revolutions; integers fix the goal, one per elbow."""
+    from .swingup import GOAL_SEARCH_TURNS
+
+    if not values:
+        return (), None
+    if [v.lower() for v in values] == ["any"]:
+        return (), GOAL_SEARCH_TURNS
+    try:
+        return tuple(int(v) for v in values), None
+    except ValueError:
+        raise AcrobotError(f"--goal-turns takes whole revolutions, one per elbow, or 'any', "
+                           f"got {' '.join(values)}") from None
 
 
 MAX_EXTRA_TIME = 600.0  # s, of closed loop after the plan
@@ -291,9 +308,11 @@ def cmd_swingup(args) -> int:
     folder = OutputFolder(args.out, force=args.force)
     progress(f"planning the {params.n_links}-link swing-up: {problem.knots} knots, "
              f"solver {solver}")
+    _, goal_search = _goal_turns(args.goal_turns)
     run = run_swingup(problem, solver=solver, strategy=strategy, out=folder, track=args.track,
                       extra_time=extra_time, upright_tolerance=upright_tolerance,
-                      animation=not args.no_animation, progress=progress)
+                      animation=not args.no_animation, progress=progress,
+                      goal_search=goal_search)
     plan = run.plan
     if not plan.success:
         where = ("" if run.out == folder.path else
@@ -307,7 +326,8 @@ def cmd_swingup(args) -> int:
             "replay_final_error", "replay_drift_time_s"]
     if args.track:
         keys += ["closed_loop_final_error", "closed_loop_settle_time_s"]
-    print(_json({"out": str(run.out), **{k: summary[k] for k in keys}}))
+    print(_json({"out": str(run.out), **{k: summary[k] for k in keys},
+                 "goal_turns": plan.problem.to_dict()["goal_turns"]}))
     for note in plan.notes:
         print(f"drake-acrobot: note: {note}", file=sys.stderr)
     if plan.knots_meet_tolerance is False:
@@ -425,6 +445,11 @@ def build_parser() -> argparse.ArgumentParser:
                    help="cost per second of duration (free duration only)")
     p.add_argument("--angle-bound", type=float, help="|q2..qn| bound, rad")
     p.add_argument("--speed-bound", type=float, help="|v| bound, rad/s")
+    p.add_argument("--goal-turns", nargs="+", metavar="K",
+                   help="the goal's elbow angles in whole revolutions, one per elbow (q2 = 2 pi "
+                        "K, ...: the same upright pose for continuous joints; default 0), or "
+                        "'any': plan every elbow's -1, 0 and +1 and keep the cheapest (3 plans "
+                        "for 2 links, 9 for 3; the chosen goal is in result.json)")
     p.add_argument("--mesh-tolerance", type=_number_or_none("--mesh-tolerance"),
                    default=DEFAULT_MESH_TOLERANCE,
                    help="move the knots until each segment, integrated on its own, lands "

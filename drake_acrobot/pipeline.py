@@ -2,14 +2,21 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from .export import export_swingup
 from .results import OutputFolder
 from .simulate import compare_to_plan, replay_open_loop
-from .swingup import DEFAULT_STRATEGY, Strategy, SwingUpProblem, SwingUpResult, plan_swingup
+from .swingup import (
+    DEFAULT_STRATEGY,
+    Strategy,
+    SwingUpProblem,
+    SwingUpResult,
+    plan_cheapest_goal,
+    plan_swingup,
+)
 
 
 @dataclass(frozen=True)
@@ -39,6 +46,7 @@ def run_swingup(
     upright_tolerance: float = 1e-2,
     animation: bool = True,
     progress: Callable[[str], None] | None = None,
+    goal_search: Sequence[int] | None = None,
 ) -> SwingUpRun:
     """Plan; if it succeeds, replay it open loop and, with ``track``, in closed loop
     (TVLQR on the plan, then LQR) for ``extra_time`` s past its end; write ``out`` (a path,
@@ -46,12 +54,14 @@ def run_swingup(
 
     A failed plan writes only ``result.json`` (``success: false``), where it destroys nothing
     (``OutputFolder.for_failure``: ``out`` if it was new or empty, else ``<out>.failed``), and
-    is returned as is; ``SwingUpRun.out`` says where.
+    is returned as is; ``SwingUpRun.out`` says where. ``goal_search`` (elbow revolutions,
+    e.g. ``(-1, 0, 1)``): plan every goal they make and keep the cheapest
+    (:func:`~drake_acrobot.swingup.plan_cheapest_goal`); None: the problem's own goal.
     """
     folder = OutputFolder(out) if out is not None and not isinstance(out, OutputFolder) else out
     try:
         return _run(problem, solver, strategy, folder, track, extra_time, upright_tolerance,
-                    animation, progress or (lambda _m: None))
+                    animation, progress or (lambda _m: None), goal_search)
     except BaseException:
         if folder is not None:
             folder.discard()
@@ -59,9 +69,14 @@ def run_swingup(
 
 
 def _run(problem, solver, strategy, folder, track, extra_time, upright_tolerance, animation,
-         say) -> SwingUpRun:
-    plan = plan_swingup(problem, solver=solver, strategy=strategy,
-                        progress=lambda m: say(f"  {m}"))
+         say, goal_search=None) -> SwingUpRun:
+    if goal_search is None:
+        plan = plan_swingup(problem, solver=solver, strategy=strategy,
+                            progress=lambda m: say(f"  {m}"))
+    else:
+        plan = plan_cheapest_goal(problem, turns=goal_search, solver=solver, strategy=strategy,
+                                  progress=lambda m: say(f"  {m}"))
+    problem = plan.problem  # the goal it takes (and its knots, if densified)
     if not plan.success:
         if folder is None:
             return SwingUpRun(plan)

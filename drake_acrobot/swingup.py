@@ -1,9 +1,10 @@
 """Minimum-effort swing-up by Drake's ``DirectCollocation`` on the URDF plant.
 
 Problem: from hanging at rest (``x = 0``) to upright at rest (``q1 = pi``, the
-other angles 0, ``v = 0``), minimizing ``integral u^T u dt`` (N^2 m^2 s) plus an
-optional ``duration_weight * T``, with ``|u_i| <= torque_limit`` (N*m) on every
-actuated joint and optional bounds on angles (rad) and speeds (rad/s).
+other angles 0 or, with ``goal_turns``, whole revolutions, ``v = 0``), minimizing
+``integral u^T u dt`` (N^2 m^2 s) plus an optional ``duration_weight * T``, with
+``|u_i| <= torque_limit`` (N*m) on every actuated joint and optional bounds on angles (rad)
+and speeds (rad/s).
 
 :func:`plan_swingup` solves it with the staged strategy of
 :mod:`drake_acrobot.strategy` (multi-start paths in NumPy, then a final solve by the
@@ -14,9 +15,10 @@ segment. Every solve's status is kept; a failed plan is reported as failed.
 
 from __future__ import annotations
 
+import itertools
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from concurrent.futures import Executor
 from dataclasses import dataclass, field, replace
 
@@ -46,8 +48,9 @@ from .strategy import (  # noqa: F401 - re-exported for the swing-up's users
 __all__ = [
     "DEFAULT_STRATEGY", "PLAIN", "QUICK", "StageReport", "Strategy", "SwingUpProblem",
     "SwingUpResult",
-    "default_duration", "default_knots", "dynamics_residuals", "effort_integral",
-    "knot_integration_errors", "plan_swingup", "seed_guesses",
+    "default_duration", "default_knots", "dynamics_residuals", "effort_integral", "goal_choices",
+    "goal_label", "knot_integration_errors", "plan_cheapest_goal", "plan_swingup",
+    "seed_guesses",
 ]
 
 DEFAULT_DURATION = 4.0  # s, for the note's chains (1 m links)
@@ -56,6 +59,10 @@ MAX_KNOTS = 401
 MAX_DURATION = 60.0  # s, the longest swing-up (fixed, or a free one's bounds)
 MAX_ANGLE_BOUND = 100.0  # rad
 MAX_SPEED_BOUND = 1e4  # rad/s
+MAX_GOAL_TURNS = 3
+"""Most whole revolutions an elbow's goal angle may take (:attr:`SwingUpProblem.goal_turns`)."""
+GOAL_SEARCH_TURNS = (-1, 0, 1)
+"""The elbow revolutions :func:`plan_cheapest_goal` tries by default."""
 
 
 KNOTS_PER_SECOND = {2: 12, 3: 20}  # by link count; 20 for more than 3 links
@@ -95,6 +102,10 @@ class SwingUpProblem:
         duration_weight: cost per second of T (only meaningful for a free T).
         angle_bound: |q_i| <= angle_bound for i >= 2 (elbows), or None.
         speed_bound: |v_i| <= speed_bound for all i, or None.
+        goal_turns: the goal's elbow angles in whole revolutions, one per elbow (joints 2..n):
+            ``q_i = 2 pi goal_turns[i - 2]`` at the goal, every one the same upright pose for
+            continuous joints; empty (the default): all 0, the note's goal. An elbow that
+            ends a revolution round can be much cheaper (:func:`plan_cheapest_goal`).
     """
 
     params: AcrobotParams
@@ -105,6 +116,7 @@ class SwingUpProblem:
     duration_weight: float = 0.0
     angle_bound: float | None = None
     speed_bound: float | None = None
+    goal_turns: tuple[int, ...] = ()
 
     def __post_init__(self) -> None:
         if self.params.n_inputs == 0:
@@ -142,6 +154,8 @@ class SwingUpProblem:
         for name, most in (("angle_bound", MAX_ANGLE_BOUND), ("speed_bound", MAX_SPEED_BOUND)):
             if getattr(self, name) is not None:
                 _positive(name, getattr(self, name), most)
+        _check_goal_turns(self.goal_turns, self.params.n_links, self.angle_bound)
+        object.__setattr__(self, "goal_turns", tuple(int(k) for k in self.goal_turns))
 
     @property
     def x_start(self) -> np.ndarray:
@@ -150,8 +164,12 @@ class SwingUpProblem:
 
     @property
     def x_goal(self) -> np.ndarray:
-        """Upright at rest: q1 = pi, other angles 0, v = 0."""
-        return upright_state(self.params)
+        """Upright at rest: q1 = pi, the elbows at ``2 pi goal_turns`` (0 by default),
+        v = 0."""
+        x = upright_state(self.params)
+        if self.goal_turns:
+            x[1:self.params.n_links] += 2 * np.pi * np.asarray(self.goal_turns, dtype=float)
+        return x
 
     @property
     def nominal_duration(self) -> float:
@@ -169,9 +187,30 @@ class SwingUpProblem:
             "duration_weight": self.duration_weight,
             "angle_bound_rad": self.angle_bound,
             "speed_bound_rad_s": self.speed_bound,
+            "goal_turns": list(self.goal_turns) or [0] * (self.params.n_links - 1),
             "x_start": self.x_start.tolist(),
             "x_goal": self.x_goal.tolist(),
         }
+
+
+def _check_goal_turns(turns, n_links: int, angle_bound: float | None) -> None:
+    """``goal_turns``: empty, or one whole number of revolutions per elbow, each within
+    ``MAX_GOAL_TURNS`` and, with an angle bound, within it."""
+    if not isinstance(turns, tuple | list):
+        raise ProblemError(f"goal_turns must be a tuple of whole revolutions, one per elbow, "
+                           f"got {turns!r}")
+    if not turns:
+        return
+    if len(turns) != n_links - 1:
+        raise ProblemError(f"goal_turns needs {n_links - 1} value(s), one per elbow of the "
+                           f"{n_links}-link chain, got {len(turns)}")
+    for i, k in enumerate(turns, start=2):
+        if isinstance(k, bool) or not isinstance(k, int | np.integer) or abs(k) > MAX_GOAL_TURNS:
+            raise ProblemError(f"goal_turns: q{i}'s must be a whole number of revolutions from "
+                               f"{-MAX_GOAL_TURNS} to {MAX_GOAL_TURNS}, got {k!r}")
+        if angle_bound is not None and 2 * np.pi * abs(k) > angle_bound:
+            raise ProblemError(f"goal_turns: q{i}'s goal {2 * np.pi * k:.4g} rad lies outside "
+                               f"angle_bound {angle_bound:g} rad")
 
 
 def _positive(name: str, value, most: float = None) -> None:
@@ -314,6 +353,71 @@ def plan_swingup(
     wall = time.perf_counter() - start
     return _result(problem, name, seed_solver, answer, wall, stages, tolerance, optima,
                    notes=notes, strategy=described)
+
+
+def goal_choices(problem: SwingUpProblem,
+                 turns: Sequence[int] = GOAL_SEARCH_TURNS) -> list[SwingUpProblem]:
+    """``problem`` once per goal whose elbows each take one of ``turns`` whole revolutions
+    (every combination, the fewest revolutions first), those the angle bound allows. Only
+    ``q1 = pi``: the chains are mirror-symmetric (``q -> -q``, ``u -> -u``), so ``q1 = -pi``
+    with every elbow's turns negated is the mirror image of a plan here, at the same cost."""
+    turns = tuple(turns)
+    if not turns or any(isinstance(k, bool) or not isinstance(k, int | np.integer)
+                        for k in turns):
+        raise ProblemError(f"goal turns must be whole revolutions, got {turns!r}")
+    elbows = problem.params.n_links - 1
+    combos = sorted(set(itertools.product(sorted(set(turns)), repeat=elbows)),
+                    key=lambda c: (sum(abs(k) for k in c), [abs(k) for k in c], c))
+    bound = problem.angle_bound
+    allowed = [c for c in combos
+               if bound is None or all(2 * np.pi * abs(k) <= bound for k in c)]
+    if not allowed:
+        raise ProblemError(f"no goal with elbow turns {turns} lies within angle_bound "
+                           f"{bound:g} rad")
+    return [replace(problem, goal_turns=c) for c in allowed]
+
+
+def goal_label(problem: SwingUpProblem) -> str:
+    """The goal's elbow angles, e.g. ``q2 = -2 pi``, ``q2 = 0, q3 = 2 pi``."""
+    turns = problem.goal_turns or (0,) * (problem.params.n_links - 1)
+    words = {0: "0", 1: "2 pi", -1: "-2 pi"}
+    return ", ".join(f"q{i} = {words.get(k, f'{2 * k} pi')}" for i, k in enumerate(turns, 2))
+
+
+def plan_cheapest_goal(
+    problem: SwingUpProblem,
+    *,
+    turns: Sequence[int] = GOAL_SEARCH_TURNS,
+    solver: str = "auto",
+    strategy: Strategy = DEFAULT_STRATEGY,
+    progress: Callable[[str], None] | None = None,
+    executor: Executor | None = None,
+) -> SwingUpResult:
+    """Plan the swing-up to every goal of :func:`goal_choices` (each the same upright pose
+    for continuous joints) and return the cheapest plan: the cheapest whose knots meet their
+    tolerance, else the cheapest that succeeded, else the first goal's failure. Its
+    ``problem`` is the goal it takes, ``solve_time_s`` the whole search's, and a note lists
+    every goal's cost. Measured (docs/benchmarks.md, stop 35): 2 links, 4 s, the elbow
+    ending a revolution round costs 48.43 where the note's goal costs 53.99."""
+    begin = time.perf_counter()
+    goals = goal_choices(problem, turns)
+    plans = []
+    for k, goal in enumerate(goals, start=1):
+        if progress is not None:
+            progress(f"goal {k} of {len(goals)}: {goal_label(goal)}")
+        plans.append(plan_swingup(goal, solver=solver, strategy=strategy, progress=progress,
+                                  executor=executor))
+    order = sorted(range(len(plans)), key=lambda i: (
+        not plans[i].success, plans[i].knots_meet_tolerance is False,
+        plans[i].cost if math.isfinite(plans[i].cost) else math.inf, i))
+    best = plans[order[0]]
+    costs = "; ".join(
+        f"{goal_label(p.problem)}: "
+        + (f"{p.cost:.4g}" + ("" if p.knots_meet_tolerance is not False else
+                               " (knots miss their tolerance)") if p.success else "no plan")
+        + (" (chosen)" if p is best else "") for p in plans)
+    note = f"goal search over {len(plans)} goal(s) of elbow turns {tuple(turns)}: {costs}"
+    return replace(best, solve_time_s=time.perf_counter() - begin, notes=(*best.notes, note))
 
 
 @dataclass(frozen=True)
