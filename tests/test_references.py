@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+import goal_search  # noqa: E402  (benchmarks/goal_search.py)
 import quality  # noqa: E402  (benchmarks/quality.py)
 import time_to_quality  # noqa: E402  (benchmarks/time_to_quality.py)
 
@@ -129,3 +130,15 @@ def test_the_time_to_quality_tells_a_plan_that_does_not_re_solve_from_no_plan(
 def test_the_time_to_quality_ratio_says_which_side_never_got_there_or_did_not_run(
         ours, peer, expected):
     assert time_to_quality.ratio(ours, peer) == expected
+
+
+def test_the_goal_search_scores_its_cheapest_accurate_goal_against_the_notes_goal():
+    home = quality.problem_named(["2-link", "4"], 7)[1]
+    minus, plus = (replace(home, goal_turns=(k,)) for k in (-1, 1))
+    rows = [(home, None, 54.0, 1e-4, 9.0), (minus, None, 48.4, 2e-3, 9.0),  # misses ACCURATE
+            (plus, None, 52.4, 1e-4, 9.0)]
+    label, ratio = goal_search.scored(rows, 54.0)
+    assert label == "q2 = 2 pi" and ratio == pytest.approx(52.4 / 54.0)
+    assert goal_search.scored(rows, float("nan")) == ("-", pytest.approx(float("nan"),
+                                                                          nan_ok=True))
+    assert goal_search.scored(rows[1:2], 54.0)[0] == "-"
