@@ -162,3 +162,19 @@ def test_the_cli_searches_the_goals_and_says_which_it_took(capsys, tmp_path, mon
     assert result["problem"]["goal_turns"] == [1]
     assert np.allclose(result["problem"]["x_goal"], [np.pi, 2 * np.pi, 0, 0])
     assert len(goals) == 1 and np.allclose(goals[0], [np.pi, 2 * np.pi, 0, 0])  # the goal taken
+
+
+@pytest.mark.parametrize("n", [2, 3, 5])
+def test_every_chain_is_mirror_symmetric_so_q1_minus_pi_needs_no_search(n):
+    # plan_cheapest_goal searches q1 = pi only: f(-x, -u) = -f(x, u) makes the mirror image
+    # of any plan (q -> -q, u -> -u) a plan to the mirrored goal at the same effort.
+    from drake_acrobot.dynamics import ChainDynamics
+    from drake_acrobot.verify import random_params
+
+    rng = np.random.default_rng(n)
+    for _ in range(5):
+        params = random_params(rng, n, point_masses=False)
+        f = ChainDynamics(params).dynamics
+        x = rng.normal(0.0, 2.0, 2 * n)
+        u = rng.normal(0.0, 3.0, params.n_inputs)
+        assert np.allclose(f(-x, -u), -f(x, u), rtol=1e-12, atol=1e-9)
