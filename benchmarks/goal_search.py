@@ -10,6 +10,7 @@ search gains by the goal alone.
 
     python benchmarks/goal_search.py --row 2-link 4 --row 2-link 6 --row 3-link 4
     python benchmarks/goal_search.py --row random 9 --turns -1 0 1
+    python benchmarks/goal_search.py --row 2-link 4 --turns -1 --strategy DEEP
 """
 
 from __future__ import annotations
@@ -21,9 +22,17 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from quality import ACCURATE, accurate_cost, best_known, problem_named  # noqa: E402
+from quality import (  # noqa: E402
+    ACCURATE,
+    DEEP,
+    accurate_cost,
+    best_known,
+    problem_named,
+    strategy_from,
+)
 
 from drake_acrobot.swingup import (  # noqa: E402
+    DEFAULT_STRATEGY,
     GOAL_SEARCH_TURNS,
     goal_choices,
     goal_label,
@@ -34,12 +43,12 @@ HEADER = (f"{'row':<44} {'goal':<22} | {'effort':>8} {'accurate':>9} {'acc err':
           f"{'knots ok':>8} {'wall s':>7}")
 
 
-def plan_row(problem, turns) -> list[tuple]:
+def plan_row(problem, turns, strategy=DEFAULT_STRATEGY) -> list[tuple]:
     """Every goal's (problem, plan, accurate cost, its worst segment error, wall s)."""
     rows = []
     for goal in goal_choices(problem, turns):
         begin = time.perf_counter()
-        plan = plan_swingup(goal)
+        plan = plan_swingup(goal, strategy=strategy)
         wall = time.perf_counter() - begin
         cost, err = accurate_cost(plan.problem, plan) if plan.success else (math.nan, math.nan)
         rows.append((goal, plan, cost, err, wall))
@@ -64,14 +73,22 @@ def main(argv=None) -> int:
                              "--row 2-link 4, --row random 9; repeat for more rows")
     parser.add_argument("--turns", nargs="+", type=int, default=list(GOAL_SEARCH_TURNS),
                         help="each elbow's revolutions to try (default -1 0 1)")
+    parser.add_argument("--strategy", default="DEFAULT_STRATEGY",
+                        help="the Strategy to plan every goal with, a Python expression over "
+                             "drake_acrobot.strategy's names (e.g. QUICK, Strategy(hops=20)) "
+                             "or DEEP, quality.py's reference search (default: the default)")
     args = parser.parse_args(argv)
+    try:
+        strategy = DEEP if args.strategy == "DEEP" else strategy_from(args.strategy)
+    except Exception as error:  # a benchmark's own input: say what it was
+        parser.error(f"--strategy: {error}")
     try:
         named = [problem_named(words, 7) for words in args.row]
     except ValueError as error:
         parser.error(f"--row: {error}")
     print(HEADER, flush=True)
     for name, problem in named:
-        rows = plan_row(problem, args.turns)
+        rows = plan_row(problem, args.turns, strategy)
         for goal, plan, cost, err, wall in rows:
             effort = plan.effort if plan.success else math.nan
             print(f"{name:<44} {goal_label(goal):<22} | {effort:8.3f} {cost:9.3f} {err:8.1e} "
