@@ -1,12 +1,12 @@
 """Goal search: a row of the quality table planned to every goal whose elbows end -1, 0 or +1
 revolutions round (``plan_cheapest_goal``), each the same upright pose for continuous joints.
 
-For each row and goal: the default plan's effort, its accurate cost (re-solved on the fine
-grid as ``quality.py`` does, to the same goal), the fine grid's worst segment error, whether
-the plan's own knots meet their tolerance, and the wall time; then the cheapest goal's
-accurate cost over the best known of the note's goal (``q2..qn = 0``: the stored reference of
-``benchmarks/reference/``, else this run's own plan to it). A ratio below 1 is what the
-search gains by the goal alone.
+For each row and goal: the plan's duration and effort, its accurate cost (re-solved on the
+fine grid as ``quality.py`` does, to the same goal), the fine grid's worst segment error,
+whether the plan's own knots meet their tolerance, and the wall time; then the cheapest
+goal's accurate cost over the best known of the note's goal (``q2..qn = 0``: the stored
+reference of ``benchmarks/reference/``, else this run's own plan to it). A ratio below 1 is
+what the search gains by the goal alone.
 
     python benchmarks/goal_search.py --row 2-link 4 --row 2-link 6 --row 3-link 4
     python benchmarks/goal_search.py --row random 9 --turns -1 0 1
@@ -39,8 +39,8 @@ from drake_acrobot.swingup import (  # noqa: E402
     plan_swingup,
 )
 
-HEADER = (f"{'row':<44} {'goal':<22} | {'effort':>8} {'accurate':>9} {'acc err':>8} "
-          f"{'knots ok':>8} {'wall s':>7}")
+HEADER = (f"{'row':<44} {'goal':<22} | {'T s':>5} {'effort':>8} {'accurate':>9} "
+          f"{'acc err':>8} {'knots ok':>8} {'wall s':>7}")
 
 
 def plan_row(problem, turns, strategy=DEFAULT_STRATEGY) -> list[tuple]:
@@ -90,9 +90,9 @@ def main(argv=None) -> int:
     for name, problem in named:
         rows = plan_row(problem, args.turns, strategy)
         for goal, plan, cost, err, wall in rows:
-            effort = plan.effort if plan.success else math.nan
-            print(f"{name:<44} {goal_label(goal):<22} | {effort:8.3f} {cost:9.3f} {err:8.1e} "
-                  f"{str(plan.knots_meet_tolerance):>8} {wall:7.1f}", flush=True)
+            effort, T = (plan.effort, plan.duration_s) if plan.success else (math.nan, math.nan)
+            print(f"{name:<44} {goal_label(goal):<22} | {T:5.2f} {effort:8.3f} {cost:9.3f} "
+                  f"{err:8.1e} {str(plan.knots_meet_tolerance):>8} {wall:7.1f}", flush=True)
         home = [cost for goal, _, cost, err, _ in rows
                 if not any(goal.goal_turns) and err <= ACCURATE]
         known = min([best_known(problem, name, {}), *home],
