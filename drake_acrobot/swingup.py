@@ -104,7 +104,8 @@ class SwingUpProblem:
         speed_bound: |v_i| <= speed_bound for all i, or None.
         goal_turns: the goal's elbow angles in whole revolutions, one per elbow (joints 2..n):
             ``q_i = 2 pi goal_turns[i - 2]`` at the goal, every one the same upright pose for
-            continuous joints; empty (the default): all 0, the note's goal. An elbow that
+            continuous joints; empty (the default) means all 0, the note's goal (and is
+            stored as one 0 per elbow). An elbow that
             ends a revolution round can be much cheaper (:func:`plan_cheapest_goal`).
     """
 
@@ -155,7 +156,8 @@ class SwingUpProblem:
             if getattr(self, name) is not None:
                 _positive(name, getattr(self, name), most)
         _check_goal_turns(self.goal_turns, self.params.n_links, self.angle_bound)
-        object.__setattr__(self, "goal_turns", tuple(int(k) for k in self.goal_turns))
+        object.__setattr__(self, "goal_turns", tuple(int(k) for k in self.goal_turns)
+                           or (0,) * (self.params.n_links - 1))  # always one per elbow
 
     @property
     def x_start(self) -> np.ndarray:
@@ -167,8 +169,7 @@ class SwingUpProblem:
         """Upright at rest: q1 = pi, the elbows at ``2 pi goal_turns`` (0 by default),
         v = 0."""
         x = upright_state(self.params)
-        if self.goal_turns:
-            x[1:self.params.n_links] += 2 * np.pi * np.asarray(self.goal_turns, dtype=float)
+        x[1:self.params.n_links] += 2 * np.pi * np.asarray(self.goal_turns, dtype=float)
         return x
 
     @property
@@ -187,7 +188,7 @@ class SwingUpProblem:
             "duration_weight": self.duration_weight,
             "angle_bound_rad": self.angle_bound,
             "speed_bound_rad_s": self.speed_bound,
-            "goal_turns": list(self.goal_turns) or [0] * (self.params.n_links - 1),
+            "goal_turns": list(self.goal_turns),
             "x_start": self.x_start.tolist(),
             "x_goal": self.x_goal.tolist(),
         }
@@ -379,7 +380,7 @@ def goal_choices(problem: SwingUpProblem,
 
 def goal_label(problem: SwingUpProblem) -> str:
     """The goal's elbow angles, e.g. ``q2 = -2 pi``, ``q2 = 0, q3 = 2 pi``."""
-    turns = problem.goal_turns or (0,) * (problem.params.n_links - 1)
+    turns = problem.goal_turns
     words = {0: "0", 1: "2 pi", -1: "-2 pi"}
     return ", ".join(f"q{i} = {words.get(k, f'{2 * k} pi')}" for i, k in enumerate(turns, 2))
 

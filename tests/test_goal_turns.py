@@ -31,6 +31,7 @@ def test_the_goal_takes_the_elbows_turns():
     assert np.allclose(wrap_state_error(problem.x_goal, SwingUpProblem(
         default_params(3)).x_goal, 3), 0.0)
     assert SwingUpProblem(default_params(2)).to_dict()["goal_turns"] == [0]
+    assert SwingUpProblem(default_params(3)) == SwingUpProblem(default_params(3), goal_turns=(0, 0))
     assert np.allclose(SwingUpProblem(default_params(2)).x_goal, [np.pi, 0, 0, 0])
 
 
