@@ -412,13 +412,17 @@ def plan_cheapest_goal(
         not plans[i].success, plans[i].knots_meet_tolerance is False,
         plans[i].cost if math.isfinite(plans[i].cost) else math.inf, i))
     best = plans[order[0]]
-    costs = "; ".join(
-        f"{goal_label(p.problem)}: "
-        + (f"{p.cost:.4g}" + ("" if p.knots_meet_tolerance is not False else
-                               " (knots miss their tolerance)") if p.success else "no plan")
-        + (" (chosen)" if p is best else "") for p in plans)
+    costs = "; ".join(_goal_outcome(p) + (" (chosen)" if p is best else "") for p in plans)
     note = f"goal search over {len(plans)} goal(s) of elbow turns {tuple(turns)}: {costs}"
     return replace(best, solve_time_s=time.perf_counter() - begin, notes=(*best.notes, note))
+
+
+def _goal_outcome(plan: SwingUpResult) -> str:
+    """One goal's entry in :func:`plan_cheapest_goal`'s note: its goal and cost."""
+    if not plan.success:
+        return f"{goal_label(plan.problem)}: no plan"
+    miss = " (knots miss their tolerance)" if plan.knots_meet_tolerance is False else ""
+    return f"{goal_label(plan.problem)}: {plan.cost:.4g}{miss}"
 
 
 @dataclass(frozen=True)

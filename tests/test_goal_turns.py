@@ -44,7 +44,7 @@ def test_the_goal_takes_the_elbows_turns():
     (dict(goal_turns=(-1,), angle_bound=3.0), "q2's goal -6.283 rad lies outside angle_bound 3"),
 ])
 def test_bad_goal_turns_are_refused(kwargs, words):
-    with pytest.raises(ProblemError, match=None) as err:
+    with pytest.raises(ProblemError) as err:
         SwingUpProblem(default_params(2), **kwargs)
     assert words in str(err.value)
 
@@ -103,6 +103,12 @@ def test_the_cheapest_goal_is_chosen_from_scripted_plans(monkeypatch, outcomes, 
     assert plan.notes[0] == "own note" and plan.notes[-1].startswith("goal search over 3 goal")
     assert plan.notes[-1].count("(chosen)") == 1
     assert f"{goal_label(plan.problem)}: " in plan.notes[-1].split("(chosen)")[0]
+    note = plan.notes[-1]
+    for turns, (success, cost, meets) in outcomes.items():
+        label = goal_label(SwingUpProblem(default_params(2), goal_turns=(turns,)))
+        entry = f"{label}: no plan" if not success else f"{label}: {cost:.4g}" + (
+            " (knots miss their tolerance)" if meets is False else "")
+        assert entry in note
 
 
 def test_a_plan_to_a_turned_goal_ends_there_and_obeys_the_dynamics():
