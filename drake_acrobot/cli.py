@@ -327,7 +327,7 @@ def cmd_swingup(args) -> int:
     if args.track:
         keys += ["closed_loop_final_error", "closed_loop_settle_time_s"]
     print(_json({"out": str(run.out), **{k: summary[k] for k in keys},
-                 "goal_turns": plan.problem.to_dict()["goal_turns"]}))
+                 "goal_turns": list(plan.problem.goal_turns)}))
     for note in plan.notes:
         print(f"drake-acrobot: note: {note}", file=sys.stderr)
     if plan.knots_meet_tolerance is False:

@@ -206,12 +206,17 @@ def _check_goal_turns(turns, n_links: int, angle_bound: float | None) -> None:
         raise ProblemError(f"goal_turns needs {n_links - 1} value(s), one per elbow of the "
                            f"{n_links}-link chain, got {len(turns)}")
     for i, k in enumerate(turns, start=2):
-        if isinstance(k, bool) or not isinstance(k, int | np.integer) or abs(k) > MAX_GOAL_TURNS:
+        if not _whole(k) or abs(k) > MAX_GOAL_TURNS:
             raise ProblemError(f"goal_turns: q{i}'s must be a whole number of revolutions from "
                                f"{-MAX_GOAL_TURNS} to {MAX_GOAL_TURNS}, got {k!r}")
         if angle_bound is not None and 2 * np.pi * abs(k) > angle_bound:
             raise ProblemError(f"goal_turns: q{i}'s goal {2 * np.pi * k:.4g} rad lies outside "
                                f"angle_bound {angle_bound:g} rad")
+
+
+def _whole(k) -> bool:
+    """Whether ``k`` is a whole number of revolutions (an integer, not a bool)."""
+    return isinstance(k, int | np.integer) and not isinstance(k, bool)
 
 
 def _positive(name: str, value, most: float = None) -> None:
@@ -363,8 +368,7 @@ def goal_choices(problem: SwingUpProblem,
     ``q1 = pi``: the chains are mirror-symmetric (``q -> -q``, ``u -> -u``), so ``q1 = -pi``
     with every elbow's turns negated is the mirror image of a plan here, at the same cost."""
     turns = tuple(turns)
-    if not turns or any(isinstance(k, bool) or not isinstance(k, int | np.integer)
-                        for k in turns):
+    if not turns or not all(_whole(k) for k in turns):
         raise ProblemError(f"goal turns must be whole revolutions, got {turns!r}")
     elbows = problem.params.n_links - 1
     combos = sorted(set(itertools.product(sorted(set(turns)), repeat=elbows)),
