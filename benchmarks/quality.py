@@ -42,6 +42,7 @@ point-mass chains).
     python benchmarks/quality.py --only limits --torque-limits 5 6 7
     python benchmarks/quality.py --only default --links 3 --no-deep   # stored references only
     python benchmarks/quality.py --only chains --chains drake_acrobot dfki_acrobot chain_4link
+    python benchmarks/quality.py --random 20 --no-deep --strategy 'Strategy(direct_starts=24)'
 """
 
 from __future__ import annotations
@@ -61,7 +62,7 @@ from drake_acrobot import strategy as strategies
 from drake_acrobot.accuracy import effort_integral, knot_integration_errors
 from drake_acrobot.chains import reference_chain
 from drake_acrobot.solvers import solve_program
-from drake_acrobot.strategy import Strategy
+from drake_acrobot.strategy import DEFAULT_STRATEGY, Strategy
 from drake_acrobot.swingup import SwingUpProblem, plan_swingup
 from drake_acrobot.transcription import HermiteSimpson, hermite_trajectories
 
@@ -269,6 +270,10 @@ def main(argv=None) -> int:
     parser.add_argument("--no-deep", action="store_true",
                         help="no deep search: the best known is the stored reference's "
                              "(benchmarks/reference/) and the default's own")
+    parser.add_argument("--strategy", type=strategy_from, default=DEFAULT_STRATEGY,
+                        metavar="EXPR",
+                        help="the strategy scored as the default, a Strategy expression "
+                             "(e.g. 'Strategy(direct_starts=24)'; default: the package's)")
     parser.add_argument("--rows", type=int, nargs="+",
                         help="of the random acrobots, only these (1-based)")
     args = parser.parse_args(argv)
@@ -290,7 +295,7 @@ def main(argv=None) -> int:
     ratios, bests = [], {}
     for name, problem in rows:
         begin = time.perf_counter()
-        plan = plan_swingup(problem)
+        plan = plan_swingup(problem, strategy=args.strategy)
         wall = time.perf_counter() - begin
         begin = time.perf_counter()
         deep = None if args.no_deep else plan_swingup(problem, strategy=DEEP)

@@ -299,11 +299,13 @@ def cmd_swingup(args) -> int:
     base = QUICK if args.quick else Strategy()
     if args.starts is not None and args.starts < 1:
         raise AcrobotError(f"--starts must be an integer >= 1, got {args.starts}")
+    if args.direct_starts < 0:
+        raise AcrobotError(f"--direct-starts must be an integer >= 0, got {args.direct_starts}")
     if args.budget is not None and not (math.isfinite(args.budget) and args.budget > 0):
         raise AcrobotError(f"--budget must be a number of seconds > 0, got {args.budget:g}")
     strategy = replace(base, mesh_tolerance=args.mesh_tolerance, workers=args.workers,
                        hops=args.hops, seed_starts=args.starts or base.seed_starts,
-                       budget_s=args.budget)
+                       budget_s=args.budget, direct_starts=args.direct_starts)
     extra_time, upright_tolerance = _tracking_options(args)
     folder = OutputFolder(args.out, force=args.force)
     progress(f"planning the {params.n_links}-link swing-up: {problem.knots} knots, "
@@ -470,6 +472,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="a deeper search: after local search, shake the cheapest optimum "
                         "this many times and re-solve, following any cheaper landing "
                         "(basin hopping; 3 links: about 2 s per hop on 2 cores; default 0)")
+    p.add_argument("--direct-starts", type=int, default=0, metavar="N",
+                   help="a wider search: N more starts, perturbed straight lines solved at once "
+                        "on the problem's grid at the effort limits, as an expert's multi-start "
+                        "does (2 links: N = 24 about doubles the time; default 0)")
     p.add_argument("--budget", type=float, metavar="SECONDS",
                    help="a deeper search for about this long: after the search, rounds of new "
                         "starts and hops until SECONDS have passed since it began (the round "

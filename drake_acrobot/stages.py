@@ -115,7 +115,9 @@ class Start:
     effort limits from the seed on (no continuation in the limit); ``continuation``: the
     effort limits' scales its path goes through (None: the strategy's first,
     ``Strategy.continuations_for``); ``pump``: the guess is that energy-pumping rollout
-    instead of the straight line and its perturbation (its winding added alike)."""
+    instead of the straight line and its perturbation (its winding added alike); ``direct``:
+    one of ``Strategy.direct_starts``, its perturbation drawn from a stream of its own and
+    solved at once on the problem's grid at the limits (labelled ``direct k``)."""
 
     index: int
     winding: float = 0
@@ -128,9 +130,12 @@ class Start:
     pump: Pumping | None = None
     mode: int = 1
     perturbed: bool = True
+    direct: bool = False
 
     @property
     def label(self) -> str:
+        if self.direct:
+            return f"direct {self.index}"
         where = "elbow" if self.joint == 1 else f"joint {self.joint + 1}"
         shape = "" if self.mode == 1 else " S" if self.mode == 2 else f" mode-{self.mode}"
         turns = "" if not self.winding else f", {where} {self.winding:+g}{shape} turn"

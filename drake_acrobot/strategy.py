@@ -102,6 +102,14 @@ HOP_GAIN = 1e-3
 SAME_OPTIMUM = 1e-6
 """Relative cost difference below which two paths count as one optimum."""
 
+DIRECT_MAX_ITERATIONS = 200
+"""IPOPT's cap for a direct start (:attr:`Strategy.direct_starts`). Measured (docs/benchmarks.md,
+stop 36): the direct solves of random acrobot 9 that converge take 90-167 iterations; those
+that do not use the whole cap, so a higher one only costs time."""
+DIRECT_STREAM = 1
+"""The direct starts' draws: ``numpy.random.default_rng((Strategy.seed, DIRECT_STREAM))``, a
+stream apart from the other starts' so that adding direct starts changes none of theirs."""
+
 MULTI_CONTINUATIONS = ((None, 1.0), (2.0, 1.0), (3.0, 1.0))
 """The default effort-limit continuations of a 2-link chain (:meth:`Strategy.continuations_for`)."""
 
@@ -142,6 +150,12 @@ class Strategy:
             elbow a revolution out and back (:meth:`starts`); None: :meth:`pumps`, and
             where they are not in the first round, in the first retry round
             (:meth:`retry_pumps`).
+        direct_starts: the first round also solves this many perturbed straight lines
+            (three sine modes per angle, drawn from a stream of their own) at once on the
+            problem's grid at the chain's limits, as an expert's multi-start does (one Seed
+            stage, IPOPT capped at ``DIRECT_MAX_ITERATIONS``), ranked with the other paths.
+            0 (the default): none. Measured (docs/benchmarks.md, stop 36): 24 reach random
+            acrobot 9's best known (1.067 without), at twice the wall time.
         seed: random seed of the perturbations.
         seed_max_iterations: IPOPT's cap per seed; None: :meth:`seed_iterations_for`.
         seed_tolerance: constraint tolerance of the seeds.
@@ -240,6 +254,7 @@ class Strategy:
     elbow_windings: tuple[int, ...] = (1, -1)
     s_windings: tuple[float, ...] | None = None
     pumping_starts: bool | None = None
+    direct_starts: int = 0
     seed: int = 0
     seed_max_iterations: int | None = None
     seed_tolerance: float = 1e-6
@@ -286,7 +301,7 @@ class Strategy:
             if isinstance(value, bool) or not isinstance(value, int) or value < least:
                 raise ProblemError(f"Strategy.{name} must be an integer >= {least}, "
                                    f"got {value!r}")
-        for name in ("retry_starts", "local_rounds", "local_optima", "hops"):
+        for name in ("retry_starts", "local_rounds", "local_optima", "hops", "direct_starts"):
             value = getattr(self, name)
             if name == "local_optima" and value is None:
                 continue
@@ -474,7 +489,10 @@ class Strategy:
         start's continuation (the strategy's first unless the start has its own; the limits
         themselves for a start ``at_limits``), then a Refine on the problem's grid at each
         further scale (skipped for a chain without limits), then the Mesh (unless
-        ``mesh_tolerance`` is None)."""
+        ``mesh_tolerance`` is None). A direct start's: one Seed on the problem's grid at the
+        chain's limits (:attr:`direct_starts`)."""
+        if start is not None and start.direct:
+            return (Seed(problem.knots, "ipopt", DIRECT_MAX_ITERATIONS, self.tolerance, 1.0),)
         if self.path is not None:
             return self.path
         schedule = knot_schedule(self.seed_knots, problem.knots)
@@ -595,6 +613,10 @@ class Strategy:
             out.append(Start(j, winding, duration, free=free, joint=joint, **shaped))
         return out
 
+    def direct(self) -> list[Start]:
+        """The :attr:`direct_starts`: ``direct 1 .. direct_starts``, at the limits."""
+        return [Start(k, at_limits=True, direct=True) for k in range(1, self.direct_starts + 1)]
+
     def budget_starts_at(self, problem, first: int, count: int) -> list[Start]:
         """The time budget's starts ``first .. first + count - 1``: as :meth:`starts` (the
         same perturbations, durations and duration continuations), but with more than two
@@ -619,7 +641,7 @@ class Strategy:
         paths = len(self.with_continuations(problem, [Start(0)]))
         limits = f" x {paths} effort-limit continuations" if paths > 1 else ""
         return (f"{self.starts_for(problem)} starts{limits} x "
-                f"[{names(self.search_path(problem))}]; the "
+                f"[{names(self.search_path(problem))}]; {self._describe_direct(problem)}the "
                 f"promising (up to {self.rank_candidates_for(problem)}, within "
                 f"{RANK_RATIO:g} x the cheapest) x [{names(self.rank_path())}]; "
                 f"local search {self.local_rounds} "
@@ -631,6 +653,13 @@ class Strategy:
                 f"{self._describe_budget()}"
                 f"the cheapest -> "
                 f"[{names(self.polish_path())}]")
+
+    def _describe_direct(self, problem) -> str:
+        if not self.direct_starts:
+            return ""
+        path = self.search_path(problem, Start(1, direct=True))
+        return (f"{self.direct_starts} direct starts x "
+                f"[{' -> '.join(_stage_name(s) for s in path)}]; ")
 
     def _describe_budget(self) -> str:
         if self.budget_s is None:
@@ -690,7 +719,8 @@ def knot_schedule(seed_knots: int, knots: int) -> list[int]:
     return stages + [knots]
 
 
-def initial_guess(problem, start: Start, knots: int, seed: int = 0) -> PiecewisePolynomial:
+def initial_guess(problem, start: Start, knots: int,
+                  seed: int | tuple[int, ...] = 0) -> PiecewisePolynomial:
     """The state trajectory of ``start`` (cubic Hermite through ``knots`` samples).
 
     The straight line from hanging to upright; for ``start.index`` j > 0, plus
@@ -819,7 +849,8 @@ def _seed(problem, start: Start, stage: Seed, strategy: Strategy, label):
         guess = pumping_guess(problem, start.pump, start.duration or problem.nominal_duration,
                               stage.knots, start.winding, start.joint)
     else:
-        guess = (initial_guess(problem, start, stage.knots, strategy.seed), None)
+        seed = (strategy.seed, DIRECT_STREAM) if start.direct else strategy.seed
+        guess = (initial_guess(problem, start, stage.knots, seed), None)
     cap = stage.max_iterations or strategy.seed_iterations_for(problem)
     problem = with_free_duration(with_effort_scale(problem, stage.effort_scale),
                                  stage.free_duration)
@@ -1122,8 +1153,9 @@ def search(problem, strategy: Strategy, refiner: str, pool: Executor,
 
     starts = strategy.starts(problem, 0, strategy.starts_for(problem))
     paths = strategy.with_continuations(problem, starts)
+    first_round = paths + strategy.direct()
     complete = run([(problem, s, strategy.search_path(problem, s), strategy, refiner, None)
-                    for s in paths], [s.label for s in paths])
+                    for s in first_round], [s.label for s in first_round])
     retries = 0
     while not complete and strategy.retry_starts > 0 and retries < strategy.retry_rounds:
         first = retries == 0  # it also re-runs the first round's capped seeds and starts

@@ -161,6 +161,7 @@ def test_swingup_failure_writes_only_the_result(capsys, tmp_path):
         (["--workers", "0"], "workers must be None or an integer from 1 to 64"),
         (["--hops", "-1"], "hops must be an integer >= 0"),
         (["--starts", "0"], "--starts must be an integer >= 1, got 0"),
+        (["--direct-starts", "-2"], "--direct-starts must be an integer >= 0, got -2"),
         (["--budget", "0"], "--budget must be a number of seconds > 0, got 0"),
         (["--budget", "nan"], "--budget must be a number of seconds > 0, got nan"),
         (["--budget", "soon"], "invalid float value: 'soon'"),
@@ -173,12 +174,12 @@ def test_swingup_bad_arguments_fail_before_solving(capsys, tmp_path, argv, words
     assert not list(tmp_path.iterdir())
 
 
-@pytest.mark.parametrize("argv, starts, hops, budget", [
-    ([], None, 0, None), (["--quick"], 6, 0, None),
-    (["--starts", "20", "--hops", "4", "--budget", "90"], 20, 4, 90.0),
-    (["--quick", "--starts", "3", "--budget", "2.5"], 3, 0, 2.5)])
+@pytest.mark.parametrize("argv, starts, hops, budget, direct", [
+    ([], None, 0, None, 0), (["--quick"], 6, 0, None, 0),
+    (["--starts", "20", "--hops", "4", "--budget", "90"], 20, 4, 90.0, 0),
+    (["--quick", "--starts", "3", "--budget", "2.5", "--direct-starts", "8"], 3, 0, 2.5, 8)])
 def test_swingup_search_options_reach_the_strategy(monkeypatch, capsys, tmp_path, argv, starts,
-                                                   hops, budget):
+                                                   hops, budget, direct):
     import drake_acrobot.pipeline as pipeline
     from drake_acrobot.errors import AcrobotError
 
@@ -192,7 +193,7 @@ def test_swingup_search_options_reach_the_strategy(monkeypatch, capsys, tmp_path
     code, _, err = run(capsys, "swingup", *argv, "--out", str(tmp_path / "x"))
     assert code == 2 and "scripted stop" in err
     assert seen["strategy"].seed_starts == starts and seen["strategy"].hops == hops
-    assert seen["strategy"].budget_s == budget
+    assert seen["strategy"].budget_s == budget and seen["strategy"].direct_starts == direct
 
 
 @pytest.mark.parametrize("n", ["2", "3"])

@@ -541,6 +541,8 @@ def test_quick_is_a_smaller_strategy():
     (dict(budget_s=0.0), "budget_s"), (dict(budget_s=-5), "budget_s"),
     (dict(budget_s=float("inf")), "budget_s"), (dict(budget_s=True), "budget_s"),
     (dict(budget_s="60"), "budget_s"), (dict(budget_starts=0), "budget_starts"),
+    (dict(direct_starts=-1), "direct_starts"), (dict(direct_starts=2.0), "direct_starts"),
+    (dict(direct_starts=True), "direct_starts"),
 ])
 def test_bad_strategies(kwargs, words):
     with pytest.raises(ProblemError, match=words):
@@ -560,6 +562,35 @@ def test_guesses_are_deterministic_and_independent_of_how_many_run():
     for guess in (a, line, wound):  # every guess joins the boundary angles
         assert np.allclose(guess.value(0.0).ravel()[:2], 0.0)
         assert np.allclose(guess.value(4.0).ravel()[:2], [np.pi, 0.0])
+
+
+def test_direct_starts_solve_their_own_draws_at_once_on_the_problem_grid(monkeypatch):
+    # the first round runs them once each (no effort-limit continuation), after the others
+    def rule(label, stage, knots, limited):
+        return {"direct 2": 30.0, "start 1": 50.0}.get(label)
+
+    script = Script(monkeypatch, rule)
+    strategy = Strategy(seed_starts=2, direct_starts=3, local_rounds=0,
+                        **dict(SCRIPTED, continuations=((None, 1.0), (2.0, 1.0))))
+    plan = plan_swingup(PROBLEM, solver="snopt", strategy=strategy)
+    seeds = [c for c in script.calls if c[1] == "seed"]
+    assert [c[0] for c in seeds] == ["start 1", "start 2", "start 1, limits x2 -> x1",
+                                     "start 2, limits x2 -> x1", "direct 1", "direct 2",
+                                     "direct 3"]
+    direct = [c for c in seeds if c[0].startswith("direct")]
+    assert all(c[2] == PROBLEM.knots and c[4] == strategy_module.DIRECT_MAX_ITERATIONS and c[5]
+               for c in direct)  # the problem's grid, capped, at the chain's limits
+    assert not any(c[1] == "refine" for c in script.calls if c[0].startswith("direct"))
+    assert plan.success and plan.optima[0]["found_by"] == "direct 2"  # ranked with the rest
+    # their draws are a stream of their own: the other starts' guesses do not change
+    assert "3 direct starts x [Seed(41)]" in strategy.describe(PROBLEM)
+    assert "direct" not in replace(strategy, direct_starts=0).describe(PROBLEM)
+    mine = initial_guess(PROBLEM, Start(2, at_limits=True, direct=True), 11,
+                         (0, strategy_module.DIRECT_STREAM))
+    theirs = initial_guess(PROBLEM, Start(2), 11, 0)
+    assert not np.allclose(mine.value(1.0), theirs.value(1.0))
+    assert np.allclose(mine.value(0.0).ravel()[:2], 0.0)
+    assert np.allclose(mine.value(4.0).ravel()[:2], [np.pi, 0.0])
 
 
 def test_a_warp_retimes_the_knots_but_keeps_their_ends():
