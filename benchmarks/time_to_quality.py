@@ -50,7 +50,13 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from quality import ACCURATE, accurate_cost, best_known, problem_named  # noqa: E402
+from quality import (  # noqa: E402
+    ACCURATE,
+    accurate_cost,
+    best_known,
+    problem_named,
+    strategy_from,
+)
 
 from drake_acrobot import default_params  # noqa: E402
 from drake_acrobot.params import DEFAULT_MESH_TOLERANCE  # noqa: E402
@@ -222,7 +228,13 @@ def main(argv=None) -> int:
     parser.add_argument("--peers", nargs="+", choices=sorted(PEERS), default=["casadi"])
     parser.add_argument("--quick", action="store_true",
                         help="the package's QUICK strategy instead of the default")
+    parser.add_argument("--strategy", type=strategy_from, metavar="EXPR",
+                        help="this strategy instead of the default, a Strategy expression "
+                             "(e.g. 'Strategy(direct_starts=24)')")
     args = parser.parse_args(argv)
+    if args.quick and args.strategy is not None:
+        parser.error("--quick or --strategy, not both")
+    strategy = args.strategy or (QUICK if args.quick else DEFAULT_STRATEGY)
     if args.row:
         try:
             name, problem = problem_named(args.row, 7)
@@ -238,7 +250,7 @@ def main(argv=None) -> int:
     ours = []
     for _ in range(args.repeats):
         begin = time.perf_counter()
-        plan = plan_swingup(problem, strategy=QUICK if args.quick else DEFAULT_STRATEGY)
+        plan = plan_swingup(problem, strategy=strategy)
         wall = time.perf_counter() - begin
         cost, err = scored_cost(problem, plan) if plan.success else (math.nan, math.inf)
         ours.append((wall, cost, plan.success))
@@ -246,7 +258,8 @@ def main(argv=None) -> int:
               f"{plan.duration_s:.2f} s, accurate {cost:.3f} (err {err:.1e})", flush=True)
     hits_ours = [w for w, c, _ in ours if c <= within]
     t_ours = statistics.median(hits_ours) if hits_ours else (float("inf") if ours else math.nan)
-    package = "package (quick)" if args.quick else "package"
+    package = ("package (quick)" if args.quick else "package" if args.strategy is None
+               else "package (--strategy)")
     accurate = [c for _, c, _ in ours if np.isfinite(c)]
     cheapest = f"{min(accurate):.3f}" if accurate else "none"
     walls = ", ".join(f"{w:.1f}" for w, _, _ in ours)
