@@ -19,6 +19,10 @@ strategy, every step of it data (:mod:`drake_acrobot.stages`):
    budget, every start also solved at the chain's own effort limits from the seed on (the
    step from an unlimited optimum down to a tight limit is what fails most); the first
    retry round also starts from the pumping rollouts where the first round had none.
+   Optionally (``Strategy.direct_starts``, off by default) the first round also solves
+   perturbed straight lines at once on the problem's grid at the limits, as an expert's
+   multi-start does; they are ranked and retimed apart, so they add optima without taking
+   the other starts' places.
 2. *local search*: the cheapest distinct optima are retimed (:class:`Warp`: the same swings,
    earlier or later) and re-solved on the problem's grid, for a few rounds while that finds
    cheaper ones: optima of this problem differ largely in the timing of the same motion, and
@@ -104,8 +108,8 @@ SAME_OPTIMUM = 1e-6
 
 DIRECT_MAX_ITERATIONS = 200
 """IPOPT's cap for a direct start (:attr:`Strategy.direct_starts`). Measured (docs/benchmarks.md,
-stop 36): the direct solves of random acrobot 9 that converge take 90-167 iterations; those
-that do not use the whole cap, so a higher one only costs time."""
+stop 36): the direct solves of random acrobot 9 that converge take 90-167 iterations (with a
+cap of 300 the same three of 24 converge, with 80 none); those that do not use the whole cap."""
 DIRECT_STREAM = 1
 """The direct starts' draws: ``numpy.random.default_rng((Strategy.seed, DIRECT_STREAM))``, a
 stream apart from the other starts' so that adding direct starts changes none of theirs."""
@@ -153,9 +157,11 @@ class Strategy:
         direct_starts: the first round also solves this many perturbed straight lines
             (three sine modes per angle, drawn from a stream of their own) at once on the
             problem's grid at the chain's limits, as an expert's multi-start does (one Seed
-            stage, IPOPT capped at ``DIRECT_MAX_ITERATIONS``), ranked with the other paths.
-            0 (the default): none. Measured (docs/benchmarks.md, stop 36): 24 reach random
-            acrobot 9's best known (1.067 without), at twice the wall time.
+            stage, IPOPT capped at ``DIRECT_MAX_ITERATIONS``); they get ranking places and
+            a local search of their own (as many as the other starts'), so that they add
+            optima without taking the others' places. 0 (the default): none. Measured
+            (docs/benchmarks.md, stop 36): 24 reach random acrobot 9's best known (1.067
+            without), at about twice the wall time.
         seed: random seed of the perturbations.
         seed_max_iterations: IPOPT's cap per seed; None: :meth:`seed_iterations_for`.
         seed_tolerance: constraint tolerance of the seeds.
@@ -1138,8 +1144,10 @@ def search(problem, strategy: Strategy, refiner: str, pool: Executor,
             reports.extend(result)
             if _complete(result, problem.knots):
                 complete.append(Candidate(label, len(ranked) + len(complete), result))
-        promising = _promising(complete, strategy.rank_candidates_for(problem),
-                               strategy.follows_lineages(problem))
+        most, lineages = strategy.rank_candidates_for(problem), strategy.follows_lineages(problem)
+        promising = [c for direct in (False, True)  # the direct starts' places are their own
+                     for c in _promising([c for c in complete if is_direct(c.label) == direct],
+                                         most, lineages)]
         rank = strategy.rank_path()
         if rank:
             results = run_tasks(pool, [(problem, (c.samples, None, c.label), rank, strategy,
@@ -1174,30 +1182,41 @@ def search(problem, strategy: Strategy, refiner: str, pool: Executor,
              for c, w in warps], [w.label for _, w in warps])
 
     lineages = strategy.follows_lineages(problem)
-    improving: set[str] | None = None  # with lineages: those the last round made cheaper
-    for round_ in range(strategy.local_rounds):
-        if not ranked:
-            break
-        best_before = distinct(ranked)[0].cost
-        candidates = [c for c in distinct(ranked)
-                      if improving is None or lineage(c.label) in improving]  # lineages only
-        origins = local_origins(candidates, retimed, strategy.local_optima_for(problem),
-                                lineages)
-        if not origins:
-            break
-        if say is not None:
-            say(f"local search, round {round_ + 1}: {len(origins) * len(strategy.warps)} "
-                f"retimings of {', '.join(f'{c.label} ({c.cost:.4g})' for c in origins)}")
-        before = lineage_bests(ranked) if lineages else {}
-        retime(origins)
-        if lineages:  # each lineage descends while it gets cheaper
-            after = lineage_bests(ranked)
-            improving = {name for name in (lineage(c.label) for c in origins)
-                         if after[name] < before[name] * (1 - LOCAL_GAIN)}
-            if not improving:
+
+    def local_search(direct: bool) -> None:
+        """Local search among the other starts' optima, or the direct starts' (apart, so that
+        direct starts add optima without taking the others' places)."""
+        def own() -> list[Candidate]:
+            return distinct([c for c in ranked if is_direct(c.label) == direct])
+
+        improving: set[str] | None = None  # with lineages: those the last round made cheaper
+        for round_ in range(strategy.local_rounds):
+            if not own():
                 break
-        elif distinct(ranked)[0].cost >= best_before * (1 - LOCAL_GAIN):
-            break  # nothing much cheaper: the search has settled
+            best_before = own()[0].cost
+            candidates = [c for c in own()
+                          if improving is None or lineage(c.label) in improving]
+            origins = local_origins(candidates, retimed, strategy.local_optima_for(problem),
+                                    lineages)
+            if not origins:
+                break
+            if say is not None:
+                say(f"local search, round {round_ + 1}: {len(origins) * len(strategy.warps)} "
+                    f"retimings of {', '.join(f'{c.label} ({c.cost:.4g})' for c in origins)}")
+            before = lineage_bests(ranked) if lineages else {}
+            retime(origins)
+            if lineages:  # each lineage descends while it gets cheaper
+                after = lineage_bests(ranked)
+                improving = {name for name in (lineage(c.label) for c in origins)
+                             if after[name] < before[name] * (1 - LOCAL_GAIN)}
+                if not improving:
+                    break
+            elif own()[0].cost >= best_before * (1 - LOCAL_GAIN):
+                break  # nothing much cheaper: the search has settled
+
+    local_search(direct=False)
+    if strategy.direct_starts:
+        local_search(direct=True)
     def hop(first: int, last: int, of: str) -> None:
         """Hops ``first .. last - 1`` from the cheapest optimum; a cheaper landing is retimed."""
         base = distinct(ranked)[0]
@@ -1283,6 +1302,11 @@ def _budget_rounds(problem, strategy: Strategy, refiner: str, begin: float, run,
         hop(hops, hops + strategy.hop_batch, "(time budget)")
         hops += strategy.hop_batch
     return round_
+
+
+def is_direct(label: str) -> bool:
+    """Whether an optimum descends from one of :attr:`Strategy.direct_starts`."""
+    return lineage(label).startswith("direct ")
 
 
 def lineage(label: str) -> str:

@@ -593,6 +593,24 @@ def test_direct_starts_solve_their_own_draws_at_once_on_the_problem_grid(monkeyp
     assert np.allclose(mine.value(4.0).ravel()[:2], [np.pi, 0.0])
 
 
+def test_direct_starts_add_optima_without_taking_the_other_starts_places(monkeypatch):
+    # one ranking place and one origin a round: shared, the dearer start 1 would lose both
+    def rule(label, stage, knots, limited):
+        if label.startswith("direct 1"):
+            return 44.0 if "warped" in label else 45.0
+        return {"start 1": 50.0}.get(label, 40.0 if label.startswith("start 1 warped") else None)
+
+    settings = dict(SCRIPTED, rank_candidates=1, local_optima=1, local_rounds=1)
+    for direct in (0, 2):
+        Script(monkeypatch, rule)
+        plan = plan_swingup(PROBLEM, solver="snopt", strategy=Strategy(
+            seed_starts=1, direct_starts=direct, **settings))
+        assert plan.success and plan.optima[0]["cost"] == 40.0
+        assert plan.optima[0]["found_by"].startswith("start 1 warped")
+    found = [o["found_by"] for o in plan.optima]
+    assert "direct 1" in found and any(f.startswith("direct 1 warped") for f in found)
+
+
 def test_a_warp_retimes_the_knots_but_keeps_their_ends():
     warp = Warp("start 1", 0.3, 1)
     t = np.linspace(0.0, 4.0, 9)
