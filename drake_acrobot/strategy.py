@@ -1191,10 +1191,11 @@ def search(problem, strategy: Strategy, refiner: str, pool: Executor,
 
         improving: set[str] | None = None  # with lineages: those the last round made cheaper
         for round_ in range(strategy.local_rounds):
-            if not own():
+            mine = own()
+            if not mine:
                 break
-            best_before = own()[0].cost
-            candidates = [c for c in own()
+            best_before = mine[0].cost
+            candidates = [c for c in mine
                           if improving is None or lineage(c.label) in improving]
             origins = local_origins(candidates, retimed, strategy.local_optima_for(problem),
                                     lineages)
@@ -1217,6 +1218,7 @@ def search(problem, strategy: Strategy, refiner: str, pool: Executor,
     local_search(direct=False)
     if strategy.direct_starts:
         local_search(direct=True)
+
     def hop(first: int, last: int, of: str) -> None:
         """Hops ``first .. last - 1`` from the cheapest optimum; a cheaper landing is retimed."""
         base = distinct(ranked)[0]

@@ -582,9 +582,9 @@ def test_direct_starts_solve_their_own_draws_at_once_on_the_problem_grid(monkeyp
                for c in direct)  # the problem's grid, capped, at the chain's limits
     assert not any(c[1] == "refine" for c in script.calls if c[0].startswith("direct"))
     assert plan.success and plan.optima[0]["found_by"] == "direct 2"  # ranked with the rest
-    # their draws are a stream of their own: the other starts' guesses do not change
     assert "3 direct starts x [Seed(41)]" in strategy.describe(PROBLEM)
     assert "direct" not in replace(strategy, direct_starts=0).describe(PROBLEM)
+    # their draws are a stream of their own: the other starts' guesses do not change
     mine = initial_guess(PROBLEM, Start(2, at_limits=True, direct=True), 11,
                          (0, strategy_module.DIRECT_STREAM))
     theirs = initial_guess(PROBLEM, Start(2), 11, 0)
