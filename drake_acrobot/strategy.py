@@ -641,31 +641,27 @@ class Strategy:
 
     def describe(self, problem) -> str:
         """The strategy as the data it is, for the log."""
-        def names(stages):
-            return " -> ".join(_stage_name(s) for s in stages) or "nothing"
-
         paths = len(self.with_continuations(problem, [Start(0)]))
         limits = f" x {paths} effort-limit continuations" if paths > 1 else ""
         return (f"{self.starts_for(problem)} starts{limits} x "
-                f"[{names(self.search_path(problem))}]; {self._describe_direct(problem)}the "
+                f"[{_stage_names(self.search_path(problem))}]; {self._describe_direct(problem)}the "
                 f"promising (up to {self.rank_candidates_for(problem)}, within "
-                f"{RANK_RATIO:g} x the cheapest) x [{names(self.rank_path())}]; "
+                f"{RANK_RATIO:g} x the cheapest) x [{_stage_names(self.rank_path())}]; "
                 f"local search {self.local_rounds} "
                 f"round(s) x {self.local_optima_for(problem)} optima"
                 f"{' (one per start)' if self.follows_lineages(problem) else ''} x "
                 f"{len(self.warps)} retimings x "
-                f"[{names(self.local_path(problem))}], ranked alike; "
+                f"[{_stage_names(self.local_path(problem))}], ranked alike; "
                 f"{f'{self.hops} hops from the cheapest, ranked alike; ' if self.hops else ''}"
                 f"{self._describe_budget()}"
                 f"the cheapest -> "
-                f"[{names(self.polish_path())}]")
+                f"[{_stage_names(self.polish_path())}]")
 
     def _describe_direct(self, problem) -> str:
         if not self.direct_starts:
             return ""
         path = self.search_path(problem, Start(1, direct=True))
-        return (f"{self.direct_starts} direct starts x "
-                f"[{' -> '.join(_stage_name(s) for s in path)}]; ")
+        return f"{self.direct_starts} direct starts x [{_stage_names(path)}]; "
 
     def _describe_budget(self) -> str:
         if self.budget_s is None:
@@ -684,6 +680,11 @@ def _by_links(value, problem, two, more):
     if value is not None:
         return value
     return two if problem.params.n_links <= 2 else more
+
+
+def _stage_names(stages) -> str:
+    """A path's stages for the log, e.g. ``Seed(11) -> Refine(21)``."""
+    return " -> ".join(_stage_name(s) for s in stages) or "nothing"
 
 
 def _stage_name(stage) -> str:
