@@ -3,13 +3,15 @@
 This is what an expert might write instead of Drake's ``DirectCollocation``: the same
 transcription (cubic Hermite states, first-order-hold inputs, collocation at interval
 midpoints, trapezoidal effort cost) as one CasADi ``SX`` graph, solved by IPOPT with an exact
-Hessian. Written for speed, as such a user would: the point-mass dynamics in closed form
-(absolute link angles, as :class:`drake_acrobot.dynamics.ChainDynamics` states them),
-each knot's dynamics evaluated once and shared by its two segments (``Function.map``), the
-boundary states and torque limits as variable bounds. A second derivation, CasADi's own
-automatic differentiation of the Lagrangian (:func:`lagrangian_dynamics`), checks the closed
-form at random points before any timing. CasADi is an optional ``bench`` extra, never a
-runtime dependency.
+Hessian. Written for speed, as such a user would: the chain's dynamics in closed form (any
+planar chain the package accepts: masses, centres of mass, inertias, damping, joint axes,
+per-joint effort limits; absolute link angles, as :class:`drake_acrobot.dynamics.ChainDynamics`
+states them), each knot's dynamics evaluated once and shared by its two segments
+(``Function.map``), the boundary states and torque limits as variable bounds. A second
+derivation, CasADi's own automatic differentiation of the Lagrangian
+(:func:`lagrangian_dynamics`), checks the closed form at random points, and
+:func:`model_residual` checks it against the package's model, before any timing. CasADi is an
+optional ``bench`` extra, never a runtime dependency.
 
 Measured (2-link, 41 knots, from the straight line): the Lagrangian-derived dynamics inlined
 three times per segment (this module's first version) made IPOPT's exact Hessian cost 3 ms an
@@ -24,65 +26,108 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from drake_acrobot.equations import actuation_matrix
+from drake_acrobot.dynamics import ChainDynamics, actuation_matrix, chain_terms
+
+
+def _axes_matrix(params) -> np.ndarray:
+    """T with absolute link angles ``theta = T q`` (rad): ``T[a, i] = sigma_i`` for ``i <= a``,
+    ``sigma_i = -axes_i`` (+1 for a joint about -y, the note's convention)."""
+    sigma = -np.asarray(params.axes, dtype=float)
+    return np.tril(np.ones((params.n_links, params.n_links))) * sigma
 
 
 def closed_form_dynamics(params) -> ca.Function:
-    """xdot = f(x, u): ``M_theta thetaddot = -g l mu sin(theta) - c(theta, omega) + S^-T B u``
-    in absolute angles ``theta = cumsum(q)``, then ``vdot = S^-1 thetaddot``."""
+    """xdot = f(x, u) of any planar chain: ``M_theta thetaddot = -g h sin(theta) - c(theta,
+    omega) + T^-T (B u - b v)`` in absolute angles ``theta = T q``, then ``vdot = T^-1
+    thetaddot``; ``M_theta = L cos(theta_a - theta_b)`` with the chain's ``L`` and first
+    moments ``h`` (point masses or not, inertias, damping, joint axes)."""
     n, gravity = params.n_links, params.gravity
-    m, lengths = np.asarray(params.masses, float), np.asarray(params.lengths, float)
+    L, h = chain_terms(params.masses, params.lengths, params.com, params.inertias)
+    T = _axes_matrix(params)
+    T_inv = np.linalg.inv(T)
+    E = T_inv.T @ actuation_matrix(params)
+    D = T_inv.T @ np.diag(params.damping) @ T_inv
     q, v = ca.SX.sym("q", n), ca.SX.sym("v", n)
     u = ca.SX.sym("u", params.n_inputs)
-    outer = np.cumsum(m[::-1])[::-1]  # mass at and beyond each link
-    L = np.outer(lengths, lengths) * outer[np.maximum.outer(np.arange(n), np.arange(n))]
-    S = np.tril(np.ones((n, n)))
-    E = np.linalg.solve(S.T, actuation_matrix(params))
-    theta, omega = ca.cumsum(q), ca.cumsum(v)
+    theta, omega = ca.mtimes(T, q), ca.mtimes(T, v)
     M = ca.SX(n, n)
     rhs = []
     for a in range(n):
-        r = -gravity * lengths[a] * outer[a] * ca.sin(theta[a]) + ca.mtimes(E[a:a + 1, :], u)
+        r = (-gravity * h[a] * ca.sin(theta[a]) + ca.mtimes(E[a:a + 1, :], u)
+             - ca.mtimes(D[a:a + 1, :], omega))
         for b in range(n):
             M[a, b] = L[a, b] * ca.cos(theta[a] - theta[b])
             if b != a:
                 r -= L[a, b] * ca.sin(theta[a] - theta[b]) * omega[b] ** 2
         rhs.append(r)
-    vdot = ca.mtimes(np.linalg.inv(S), ca.solve(M, ca.vertcat(*rhs)))
+    vdot = ca.mtimes(T_inv, ca.solve(M, ca.vertcat(*rhs)))
     return ca.Function("f", [ca.vertcat(q, v), u], [ca.vertcat(v, vdot)])
 
 
 def lagrangian_dynamics(params) -> ca.Function:
-    """xdot = f(x, u) from the kinetic and potential energy by CasADi's differentiation."""
-    n, masses, lengths, gravity = params.n_links, params.masses, params.lengths, params.gravity
+    """xdot = f(x, u) from the kinetic and potential energy by CasADi's differentiation: link
+    ``a``'s centre of mass ``com_a`` along it from its joint, its inertia ``I_a`` about it, the
+    joints' viscous damping ``-b v`` and torques ``B u`` as generalized forces."""
+    n, gravity = params.n_links, params.gravity
+    masses, lengths, com = params.masses, params.lengths, params.com
     q, v = ca.SX.sym("q", n), ca.SX.sym("v", n)
     u = ca.SX.sym("u", params.n_inputs)
-    theta = ca.cumsum(q)
-    x_tip = ca.cumsum(ca.vertcat(*[lengths[i] * ca.sin(theta[i]) for i in range(n)]))
-    z_tip = ca.cumsum(ca.vertcat(*[-lengths[i] * ca.cos(theta[i]) for i in range(n)]))
-    xd, zd = ca.jtimes(x_tip, q, v), ca.jtimes(z_tip, q, v)
-    T = 0.5 * sum(masses[i] * (xd[i] ** 2 + zd[i] ** 2) for i in range(n))
-    U = sum(masses[i] * gravity * z_tip[i] for i in range(n))
-    M = ca.hessian(T, v)[0]
-    bias = ca.jtimes(ca.gradient(T, v), q, v) - ca.gradient(T, q)
-    B = actuation_matrix(params)
-    vdot = ca.solve(M, -ca.gradient(U, q) + ca.mtimes(B, u) - bias)
+    theta = ca.mtimes(_axes_matrix(params), q)
+    joint_x = ca.cumsum(ca.vertcat(0, *[lengths[i] * ca.sin(theta[i]) for i in range(n - 1)]))
+    joint_z = ca.cumsum(ca.vertcat(0, *[-lengths[i] * ca.cos(theta[i]) for i in range(n - 1)]))
+    x_com = joint_x + ca.vertcat(*[com[i] * ca.sin(theta[i]) for i in range(n)])
+    z_com = joint_z + ca.vertcat(*[-com[i] * ca.cos(theta[i]) for i in range(n)])
+    xd, zd, thd = ca.jtimes(x_com, q, v), ca.jtimes(z_com, q, v), ca.jtimes(theta, q, v)
+    kinetic = 0.5 * sum(masses[i] * (xd[i] ** 2 + zd[i] ** 2) + params.inertias[i] * thd[i] ** 2
+                        for i in range(n))
+    potential = sum(masses[i] * gravity * z_com[i] for i in range(n))
+    M = ca.hessian(kinetic, v)[0]
+    bias = ca.jtimes(ca.gradient(kinetic, v), q, v) - ca.gradient(kinetic, q)
+    forces = ca.mtimes(actuation_matrix(params), u) - np.asarray(params.damping) * v
+    vdot = ca.solve(M, -ca.gradient(potential, q) + forces - bias)
     return ca.Function("f", [ca.vertcat(q, v), u], [ca.vertcat(v, vdot)])
 
 
-def check_dynamics(params, points: int = 20, seed: int = 0) -> float:
-    """Worst difference between the closed form and the Lagrangian derivation at random
-    states and inputs; raises if they disagree beyond rounding."""
-    f, g = closed_form_dynamics(params), lagrangian_dynamics(params)
+def _worst_difference(f, g, params, points: int, seed: int) -> float:
+    """Worst |f(x, u) - g(x, u)| at random states and inputs (g: a CasADi Function or a
+    NumPy function of 1-D x, u)."""
     rng = np.random.default_rng(seed)
     worst = 0.0
     for _ in range(points):
         x = rng.uniform(-3, 3, 2 * params.n_links)
         u = rng.uniform(-10, 10, params.n_inputs)
-        worst = max(worst, float(np.max(np.abs(np.array(f(x, u)) - np.array(g(x, u))))))
+        worst = max(worst, float(np.max(np.abs(np.array(f(x, u)).ravel()
+                                               - np.array(g(x, u)).ravel()))))
+    return worst
+
+
+def check_dynamics(params, points: int = 20, seed: int = 0) -> float:
+    """Worst difference between the closed form and the Lagrangian derivation at random
+    states and inputs; raises if they disagree beyond rounding."""
+    worst = _worst_difference(closed_form_dynamics(params), lagrangian_dynamics(params),
+                              params, points, seed)
     if worst > 1e-9:
         raise AssertionError(f"closed-form and Lagrangian dynamics differ by {worst:g}")
     return worst
+
+
+def model_residual(params, points: int = 20, seed: int = 0) -> float:
+    """Worst difference (rad/s^2) between this module's closed form and the package's own
+    model (:class:`drake_acrobot.dynamics.ChainDynamics`, which the tests hold to the plant)
+    at random states and inputs: the peer must plan the chain the package plans."""
+    return _worst_difference(closed_form_dynamics(params), ChainDynamics(params).dynamics,
+                             params, points, seed)
+
+
+def effort_bounds(torque_limit, nu: int) -> np.ndarray:
+    """|u| bound per input, N*m, from a scalar, a sequence (None entries: unlimited) or None
+    (unlimited)."""
+    if torque_limit is None:
+        return np.full(nu, np.inf)
+    limits = np.atleast_1d(np.asarray(
+        [np.inf if x is None else x for x in np.atleast_1d(np.asarray(torque_limit, object))],
+        dtype=float))
+    return np.broadcast_to(limits, (nu,)).copy()
 
 
 @dataclass(frozen=True)
@@ -129,8 +174,8 @@ def solve_swingup_casadi(params, *, knots=41, duration=4.0, torque_limit=10.0,
     lx, ux = np.full((2 * n, K), -inf), np.full((2 * n, K), inf)
     lx[:, 0] = ux[:, 0] = x0
     lx[:, -1] = ux[:, -1] = xf
-    limit = inf if torque_limit is None else torque_limit
-    lu, uu = np.full((nu, K), -limit), np.full((nu, K), limit)
+    limit = effort_bounds(torque_limit, nu)[:, None]
+    lu, uu = np.tile(-limit, (1, K)), np.tile(limit, (1, K))
     s = np.linspace(0.0, 1.0, K)
     gx = guess_x if guess_x is not None else np.outer(x0, 1 - s) + np.outer(xf, s)
     gu = guess_u if guess_u is not None else np.zeros((nu, K))

@@ -104,7 +104,7 @@ def casadi_start(problem, guess):
 
     guess_x, T = guess
     solve = solve_swingup_casadi(problem.params, knots=problem.knots, duration=T,
-                                 torque_limit=problem.params.torque_limit[0], guess_x=guess_x,
+                                 torque_limit=problem.params.torque_limit, guess_x=guess_x,
                                  free=free_bounds(problem))
     plan = _Plan(solve.X, solve.U, solve.duration) if solve.success else None
     note = "ok" if solve.success else "failed"
@@ -139,17 +139,35 @@ def scored_cost(problem, plan) -> tuple[float, float]:
     return (cost if err <= ACCURATE else math.nan), err
 
 
+PEER_MODEL_TOLERANCE = 1e-9
+"""A peer is timed only if its dynamics agree with the package's to this (rad/s^2)."""
+
+
+def peer_model_residual(name: str, params) -> float:
+    """Worst difference between a peer's dynamics and the package's at random points."""
+    if name == "crocoddyl":
+        from crocoddyl_peer import model_residual
+    else:
+        from casadi_hs import model_residual
+    return model_residual(params)
+
+
+def check_peer_model(name: str, params) -> None:
+    """Refuse (SystemExit, one line) to time a peer whose model is not the package's: its
+    plans would be of another chain."""
+    residual = peer_model_residual(name, params)
+    print(f"{name}: the peer's dynamics against the package's: worst {residual:.1e}")
+    if not residual <= PEER_MODEL_TOLERANCE:
+        hint = ("install the pins of benchmarks/crocoddyl_peer.py" if name == "crocoddyl"
+                else "its closed form does not model this chain")
+        raise SystemExit(f"{name}: the peer's model disagrees with the package's by "
+                         f"{residual:.1e} rad/s^2; {hint}")
+
+
 def peer_time(name, problem, within, starts, seed):
     """Run a peer from ``starts`` random guesses; return (total s, hits, cheapest accurate
     cost, nan if no start planned, how many starts planned)."""
-    if name == "crocoddyl":
-        from crocoddyl_peer import model_residual
-
-        residual = model_residual(problem.params)
-        print(f"crocoddyl: Pinocchio's dynamics against the package's: worst {residual:.1e}")
-        if residual > 1e-9:
-            raise SystemExit("crocoddyl: the peer's model disagrees with the package's; "
-                             "install the pins of benchmarks/crocoddyl_peer.py")
+    check_peer_model(name, problem.params)
     rng = np.random.default_rng(seed)
     total, hits, best, plans = 0.0, 0, float("nan"), 0
     for j in range(starts):

@@ -13,6 +13,9 @@ import goal_search  # noqa: E402  (benchmarks/goal_search.py)
 import quality  # noqa: E402  (benchmarks/quality.py)
 import time_to_quality  # noqa: E402  (benchmarks/time_to_quality.py)
 
+from drake_acrobot import default_params  # noqa: E402
+from drake_acrobot.params import AcrobotParams  # noqa: E402
+
 STORED = sorted(quality.REFERENCE.glob("*.csv"))
 
 
@@ -120,6 +123,39 @@ def test_the_time_to_quality_tells_a_plan_that_does_not_re_solve_from_no_plan(
             "in ") in out[-2]
     assert out[-1] == ("# casadi: planned from 0/24 starts (cheapest nan), 12.50 s in all; "
                        "nothing to score")
+
+
+def test_a_peer_whose_model_is_not_the_packages_is_refused_before_any_start(monkeypatch):
+    """Scripted residual: a peer whose dynamics differ from the package's would plan another
+    chain, so no start runs and the refusal names the peer and the difference."""
+    problem = quality.problem_named(["chain", "drake_acrobot"], 7)[1]
+    monkeypatch.setattr(time_to_quality, "peer_model_residual", lambda name, params: 31.0)
+    monkeypatch.setitem(time_to_quality.PEERS, "casadi",
+                        lambda *args: pytest.fail("a start ran on the wrong model"))
+    with pytest.raises(SystemExit, match=r"casadi: the peer's model disagrees .* by 3\.1e\+01"):
+        time_to_quality.peer_time("casadi", problem, 50.0, 2, 1)
+
+
+def _chains_with_everything():
+    """The quality table's chains and one with every feature: centres of mass, inertias,
+    damping, mixed joint axes, an unactuated middle joint, one limit and one unlimited input."""
+    mixed = AcrobotParams(masses=(1.2, 0.7, 0.9), lengths=(0.8, 1.1, 0.6), com=(0.3, 0.5, 0.2),
+                          inertias=(0.05, 0.02, 0.01), damping=(0.1, 0.2, 0.05),
+                          axes=(1, -1, 1), actuated_joints=(1, 3), torque_limit=(5.0, None))
+    chains = [quality.problem_named(["chain", name], 7)[1].params
+              for name in ("drake_acrobot", "dfki_acrobot", "chain_4link")]
+    return [default_params(2), default_params(3), *chains, mixed]
+
+
+@pytest.mark.parametrize("params", _chains_with_everything())
+def test_the_casadi_peer_plans_the_chain_the_package_plans(params):
+    """CasADi's closed form agrees with its own Lagrangian derivation and with the package's
+    model (the bench extra; skipped without CasADi)."""
+    casadi_hs = pytest.importorskip("casadi_hs", exc_type=ImportError)
+    assert casadi_hs.check_dynamics(params) <= 1e-9
+    assert casadi_hs.model_residual(params) <= time_to_quality.PEER_MODEL_TOLERANCE
+    bounds = casadi_hs.effort_bounds(params.torque_limit, params.n_inputs)
+    np.testing.assert_array_equal(bounds, params.effort_limits)
 
 
 @pytest.mark.parametrize("ours, peer, expected", [
