@@ -78,7 +78,7 @@ from .stages import (
     Warp,
     add_sine_modes,
 )
-from .transcription import HermiteSimpson, hermite_trajectories
+from .transcription import HermiteSimpson, hermite_trajectories, input_scale
 
 __all__ = ["DEFAULT_STRATEGY", "PLAIN", "Strategy", "equidistribute", "knot_schedule",
            "run_path", "seed_guesses", "usable_workers", "worker_pool"]
@@ -252,6 +252,11 @@ class Strategy:
         workers: processes; None: one per available core; 1: all in this process.
         use_seed: False: no strategy, one solve from the straight line (``PLAIN``).
         quadratic_cost: fixed duration: the plant's effort cost as plain quadratics.
+        scale_inputs: the NumPy transcription's inputs scaled where their columns of the
+            collocation Jacobian outweigh the states' (:func:`~drake_acrobot.transcription.
+            input_scale`; measured, docs/benchmarks.md, stop 37: the DFKI acrobot's plan in
+            about half the time, the same optimum; no other chain of the quality table is
+            scaled). False: never.
     """
 
     seed_knots: int = 11
@@ -294,6 +299,7 @@ class Strategy:
     workers: int | None = None
     use_seed: bool = True
     quadratic_cost: bool = True
+    scale_inputs: bool = True
 
     def __post_init__(self) -> None:
         counts = {"seed_knots": 3, "seed_starts": 1, "refine_max_iterations": 1, "hop_batch": 1,
@@ -812,8 +818,16 @@ def run_path(problem, begin, stages: Sequence, strategy: Strategy, refiner: str,
 
 
 def _solve(problem, knots, guess, solver, max_iterations, tolerance, stage, label,
-           times=None, warm_start=False):
-    program = HermiteSimpson(problem, knots, times=times)
+           times=None, warm_start=False, scale_inputs=True):
+    """One solve of the NumPy transcription; ``scale_inputs``: with the inputs scaled by
+    :func:`~drake_acrobot.transcription.input_scale` of the problem's own grid."""
+    scale = None
+    if scale_inputs:
+        factor = input_scale(problem.params, problem.knots, problem.nominal_duration)
+        if factor != 1.0:
+            scale = np.r_[np.ones(problem.params.n_states),
+                          np.full(problem.params.n_inputs, factor)]
+    program = HermiteSimpson(problem, knots, times=times, scale=scale)
     program.set_initial_trajectory(*guess)
     begin = time.perf_counter()
     out = solve_program(program.prog, solver, max_iterations=max_iterations, tolerance=tolerance,
@@ -864,7 +878,7 @@ def _seed(problem, start: Start, stage: Seed, strategy: Strategy, label):
     if stage.hold_duration:
         problem = with_duration(problem, start.duration or problem.nominal_duration)
     return _solve(problem, stage.knots, guess, stage.solver, cap, stage.tolerance,
-                  "seed", label)
+                  "seed", label, scale_inputs=strategy.scale_inputs)
 
 
 def _refine(problem, samples, warp, stage: Refine, strategy: Strategy, refiner, label):
@@ -881,7 +895,7 @@ def _refine(problem, samples, warp, stage: Refine, strategy: Strategy, refiner, 
         guess = hermite_trajectories(problem.params, *samples)
     cap = stage.max_iterations or strategy.refine_iterations_for(knots)
     return _solve(problem, knots, guess, stage.solver or refiner, cap, stage.tolerance,
-                  "refine", label)
+                  "refine", label, scale_inputs=strategy.scale_inputs)
 
 
 def _mesh(problem, samples, stage: Mesh, strategy: Strategy, label):
@@ -954,7 +968,8 @@ def _mesh_move(problem, strategy, stage: Mesh, samples, times, label):
     times = np.asarray(times, dtype=float)
     report = _solve(problem, len(times), hermite_trajectories(problem.params, *samples),
                     stage.solver, strategy.refine_iterations_for(len(times)), strategy.tolerance,
-                    "mesh", label, times=times, warm_start=MESH_WARM_START)
+                    "mesh", label, times=times, warm_start=MESH_WARM_START,
+                    scale_inputs=strategy.scale_inputs)
     finite = report.success and all(np.all(np.isfinite(a)) for a in report.samples)
     errors = (knot_integration_errors(problem.params, *report.samples) if finite
               else np.array([math.inf]))

@@ -28,7 +28,7 @@ it against the plant to rounding error. The strategy's final solve is always Dra
 
 from __future__ import annotations
 
-from functools import cached_property
+from functools import cached_property, lru_cache
 
 import numpy as np
 from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
@@ -47,6 +47,39 @@ of that, at a few more NumPy calls. Measured, the same iterates from the same st
 81-knot refinement by IPOPT 0.33-0.43 s -> 0.26 s, by SNOPT 0.83-0.91 -> 0.66 s (blocks of 5 or
 10: slower); 2-link 41 knots unchanged (0.09 / 0.12 s)."""
 
+
+INPUT_COLUMN_RATIO = 1.0
+"""The inputs' columns of the collocation Jacobian may be at most this many times as large as
+the states' (median norms at the hanging state, :func:`input_scale`); beyond it the inputs
+are scaled down to it. Measured (docs/benchmarks.md, stop 37): the DFKI acrobot's torque
+columns are 2.1 times its states', and its plans took about twice the IPOPT iterations per solve
+of the other chains (41.7 against 20-30); scaled to 1.0, 28 per solve, the same plan. Every
+other chain of the quality table is at 0.10-0.54 (unscaled: its plans do not change)."""
+
+
+@lru_cache(maxsize=64)
+def input_scale(params: AcrobotParams, knots: int, duration: float) -> float:
+    """The factor that brings the inputs' columns of the collocation Jacobian (the defects of
+    ``knots`` uniform knots over ``duration`` s, at the hanging state and zero input) to at
+    most ``INPUT_COLUMN_RATIO`` times the states' (median column norms); 1.0 where they are
+    within it already. IPOPT's limited-memory Hessian converges slowly where one kind of
+    variable dominates the Jacobian."""
+    program = HermiteSimpson(_Hanging(params, duration), knots)
+    nx, nu = params.n_states, params.n_inputs
+    _, J = program.defects(np.zeros(knots * (nx + nu)), jacobian=True)
+    norms = np.linalg.norm(J, axis=0)
+    ratio = np.median(norms[knots * nx:]) / np.median(norms[: knots * nx])
+    return float(min(1.0, INPUT_COLUMN_RATIO / ratio))
+
+
+class _Hanging:
+    """The little of a swing-up problem :func:`input_scale` needs: a fixed ``duration`` (s),
+    hanging to hanging, no bounds but the chain's effort limits."""
+
+    def __init__(self, params: AcrobotParams, duration: float):
+        self.params, self.duration = params, duration
+        self.x_start = self.x_goal = np.zeros(params.n_states)
+        self.angle_bound = self.speed_bound = None
 
 class _Block:
     """Knots ``first .. first + knots - 1`` of the grid and their segments: where x_k, u_k (and
@@ -90,13 +123,24 @@ class HermiteSimpson:
     speed bounds are bounding boxes, as in the swing-up's ``DirectCollocation``; ``start``
     and ``goal`` are the boundary states' bindings, which a caller may move (a re-plan from a
     measured state sets ``start.evaluator().set_bounds(x, x)``).
+
+    ``scale`` (optional, (nx + nu,), positive): the decision variables are the states and
+    inputs divided by it (``X = x / scale[:nx]``, ``U = u / scale[nx:]``; bounds and bindings
+    alike), the same program in other units; guesses and :meth:`samples` stay in physical
+    units. Drake's IPOPT takes no variable scaling of its own.
     """
 
-    def __init__(self, problem, knots: int, times: np.ndarray | None = None):
+    def __init__(self, problem, knots: int, times: np.ndarray | None = None,
+                 scale: np.ndarray | None = None):
         p = problem.params
         self.params, self.knots = p, knots
         self.model = ChainDynamics(p)
         self.nx, self.nu = p.n_states, p.n_inputs
+        scale = np.ones(self.nx + self.nu) if scale is None else np.asarray(scale, dtype=float)
+        if scale.shape != (self.nx + self.nu,) or not np.all(np.isfinite(scale) & (scale > 0)):
+            raise ProblemError(f"scale must hold {self.nx + self.nu} positive numbers, one per "
+                               f"state and input, got {scale!r}")
+        self.sx, self.su = scale[:self.nx], scale[self.nx:]
         self.prog = prog = MathematicalProgram()
         self.X = prog.NewContinuousVariables(knots, self.nx, "x")
         self.U = prog.NewContinuousVariables(knots, self.nu, "u")
@@ -114,28 +158,37 @@ class HermiteSimpson:
             prog.AddBoundingBoxConstraint(problem.min_duration / (knots - 1),
                                           problem.max_duration / (knots - 1), self.h)
         free = self.h is not None
-        self._full = _Block(0, knots, self.nx, self.nu, free)
-        self._blocks = [_Block(a, min(SEGMENTS_PER_CONSTRAINT, knots - 1 - a) + 1, self.nx,
-                               self.nu, free)
+        self._full = self._scaled(_Block(0, knots, self.nx, self.nu, free))
+        self._blocks = [self._scaled(_Block(a, min(SEGMENTS_PER_CONSTRAINT, knots - 1 - a) + 1,
+                                            self.nx, self.nu, free))
                         for a in range(0, knots - 1, SEGMENTS_PER_CONSTRAINT)]
         self._add_bounds(problem)
         self._add_defects()
         self._add_cost(problem)
 
     # ------------------------------------------------------------------ building
+    def _scaled(self, block: _Block) -> _Block:
+        """``block`` with the scale of each of its variables (``scale``: X rows, U rows, h)."""
+        block.scale = np.concatenate([np.tile(self.sx, block.knots), np.tile(self.su, block.knots),
+                                      [1.0] if block.free else []])
+        return block
+
     def _add_bounds(self, problem) -> None:
         prog, p, n = self.prog, self.params, self.params.n_links
-        self.start = prog.AddBoundingBoxConstraint(problem.x_start, problem.x_start, self.X[0])
-        self.goal = prog.AddBoundingBoxConstraint(problem.x_goal, problem.x_goal, self.X[-1])
+        sx, su = self.sx, self.su
+        self.start = prog.AddBoundingBoxConstraint(problem.x_start / sx, problem.x_start / sx,
+                                                   self.X[0])
+        self.goal = prog.AddBoundingBoxConstraint(problem.x_goal / sx, problem.x_goal / sx,
+                                                  self.X[-1])
         if p.limited:
-            limits = np.tile(p.effort_limits, self.knots)
+            limits = np.tile(p.effort_limits / su, self.knots)
             prog.AddBoundingBoxConstraint(-limits, limits, self.U.ravel())
         if problem.angle_bound is not None and n > 1:
-            prog.AddBoundingBoxConstraint(-problem.angle_bound, problem.angle_bound,
-                                          self.X[:, 1:n].ravel())
+            bound = np.tile(problem.angle_bound / sx[1:n], self.knots)
+            prog.AddBoundingBoxConstraint(-bound, bound, self.X[:, 1:n].ravel())
         if problem.speed_bound is not None:
-            prog.AddBoundingBoxConstraint(-problem.speed_bound, problem.speed_bound,
-                                          self.X[:, n:].ravel())
+            bound = np.tile(problem.speed_bound / sx[n:], self.knots)
+            prog.AddBoundingBoxConstraint(-bound, bound, self.X[:, n:].ravel())
 
     def _add_defects(self) -> None:
         for block in self._blocks:
@@ -150,22 +203,25 @@ class HermiteSimpson:
 
     def _add_cost(self, problem) -> None:
         K, nu = self.knots, self.nu
+        S = np.tile(self.su, K)  # u = S * U
         if self.steps is not None:  # fixed steps: a plain quadratic, exact gradients
-            Q = 2 * np.kron(foh_gram(self.steps[:, 0]), np.eye(nu))
+            Q = 2 * np.kron(foh_gram(self.steps[:, 0]), np.eye(nu)) * np.outer(S, S)
             self.prog.AddQuadraticCost(Q, np.zeros(K * nu), self.U.ravel(), is_convex=True)
-        else:
-            self._gram = np.kron(foh_gram(np.ones(K - 1)), np.eye(nu))  # per second of h
+        else:  # per second of h
+            self._gram = np.kron(foh_gram(np.ones(K - 1)), np.eye(nu)) * np.outer(S, S)
             self.prog.AddCost(self._free_time_cost, np.concatenate([self.U.ravel(), self.h]))
             if problem.duration_weight > 0:
                 self.prog.AddLinearCost([problem.duration_weight * (K - 1)], 0.0, self.h)
 
     # ------------------------------------------------------------------ evaluation
     def defects(self, z: np.ndarray, jacobian: bool = False):
-        """Defects (segment-major, (K-1)*nx) at ``z`` = (X, U[, h]) flattened; with
-        ``jacobian`` also d/dz (dense)."""
+        """Defects (segment-major, (K-1)*nx) at ``z`` = (X, U[, h]) flattened, the program's
+        own (scaled) variables; with ``jacobian`` also d/dz (dense)."""
         return self._block_defects(self._full, z, jacobian)
 
     def _block_defects(self, block: _Block, z: np.ndarray, jacobian: bool):
+        """Defects at the block's (scaled) variables ``z``, and with ``jacobian`` d/dz."""
+        z = z * block.scale
         k, nx, nu = block.knots, self.nx, self.nu
         X = z[: k * nx].reshape(k, nx)
         U = z[k * nx: k * (nx + nu)].reshape(k, nu)
@@ -183,7 +239,7 @@ class HermiteSimpson:
             return (xdc - model.dynamics(xc, uc)).ravel()
         fc, Ac, Bc = model.dynamics_and_jacobians(xc, uc)
         d = (xdc - fc).ravel()
-        return d, self._jacobian(block, h, x0, x1, f0, f1, A, Bu, Ac, Bc)
+        return d, self._jacobian(block, h, x0, x1, f0, f1, A, Bu, Ac, Bc) * block.scale
 
     def _jacobian(self, block: _Block, h, x0, x1, f0, f1, A, Bu, Ac, Bc) -> np.ndarray:
         nx = self.nx
@@ -234,12 +290,13 @@ class HermiteSimpson:
             t = t0 + grid * (t1 - t0) / grid[-1]
         else:
             t = np.linspace(t0, t1, self.knots)
-        self.prog.SetInitialGuess(self.X, np.column_stack([x_traj.value(ti) for ti in t]).T)
+        X = np.column_stack([x_traj.value(ti) for ti in t]).T
+        self.prog.SetInitialGuess(self.X, X / self.sx)
         if u_traj is not None and u_traj.get_number_of_segments() > 0:
             U = np.column_stack([u_traj.value(ti) for ti in t]).T
         else:
             U = np.zeros((self.knots, self.nu))
-        self.prog.SetInitialGuess(self.U, U)
+        self.prog.SetInitialGuess(self.U, U / self.su)
         if self.h is not None:
             self.prog.SetInitialGuess(self.h, [(t[-1] - t[0]) / (self.knots - 1)])
 
@@ -252,8 +309,9 @@ class HermiteSimpson:
     def samples(self, result):
         """(t (K,), X (K, nx), U (K, nu)) of a solution."""
         K = self.knots
-        return (self.sample_times(result), np.reshape(result.GetSolution(self.X), (K, self.nx)),
-                np.reshape(result.GetSolution(self.U), (K, self.nu)))
+        return (self.sample_times(result),
+                np.reshape(result.GetSolution(self.X), (K, self.nx)) * self.sx,
+                np.reshape(result.GetSolution(self.U), (K, self.nu)) * self.su)
 
 
 def foh_gram(steps: np.ndarray) -> np.ndarray:

@@ -15,6 +15,7 @@ import time_to_quality  # noqa: E402  (benchmarks/time_to_quality.py)
 
 from drake_acrobot import default_params  # noqa: E402
 from drake_acrobot.params import AcrobotParams  # noqa: E402
+from drake_acrobot.transcription import input_scale  # noqa: E402
 
 STORED = sorted(quality.REFERENCE.glob("*.csv"))
 
@@ -123,6 +124,17 @@ def test_the_time_to_quality_tells_a_plan_that_does_not_re_solve_from_no_plan(
             "in ") in out[-2]
     assert out[-1] == ("# casadi: planned from 0/24 starts (cheapest nan), 12.50 s in all; "
                        "nothing to score")
+
+
+def test_of_the_quality_table_only_the_dfki_acrobot_has_its_inputs_scaled():
+    """So the table's other rows plan exactly as before input scaling (their factor is 1.0,
+    and a factor of 1.0 builds the unscaled program)."""
+    rows = quality.problems(2, 20, 7) + quality.problems(3, 0, 7) + [
+        quality.problem_named(["chain", name], 7)
+        for name in ("drake_acrobot", "dfki_acrobot", "chain_4link", "chain_5link")]
+    scaled = [name for name, p in rows
+              if input_scale(p.params, p.knots, p.nominal_duration) != 1.0]
+    assert scaled == ["chain dfki_acrobot"]
 
 
 def test_a_peer_whose_model_is_not_the_packages_is_refused_before_any_start(monkeypatch):

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import drake_acrobot.strategy as strategy_module
-from drake_acrobot import ProblemError, default_params
+from drake_acrobot import AcrobotParams, ProblemError, default_params
 from drake_acrobot.stages import Final, Hop, Mesh, Refine, Seed, StageReport, Start, Warp
 from drake_acrobot.strategy import (
     QUICK,
@@ -25,6 +25,7 @@ from drake_acrobot.strategy import (
     worker_pool,
 )
 from drake_acrobot.swingup import SwingUpProblem, plan_swingup
+from drake_acrobot.transcription import input_scale
 
 PROBLEM = SwingUpProblem(default_params(2), knots=41, duration=4.0)
 SCRIPTED = dict(mesh_tolerance=None, workers=1, windings=(0,),  # the flow alone, plain labels
@@ -44,7 +45,7 @@ class Script:
         monkeypatch.setattr(strategy_module, "_final", self.final)
 
     def solve(self, problem, knots, guess, solver, max_iterations, tolerance, stage, label,
-              times=None, warm_start=False):
+              times=None, warm_start=False, scale_inputs=True):
         limited = problem.params.limited
         self.calls.append((label, stage, knots, solver, max_iterations, limited))
         self.limits.append((label, stage, problem.params.torque_limit))
@@ -803,3 +804,33 @@ def test_a_hop_shakes_the_angles_smoothly_and_keeps_the_ends():
     assert np.allclose(a[[0, -1], :2], 0.0) and np.ptp(a[:, :2]) > 0.1
     assert np.allclose(np.gradient(a[:, :2], t, axis=0)[1:-1], a[1:-1, 2:], atol=0.05)
     assert np.allclose(x, 0.0)  # the knots given are left alone
+
+
+@pytest.mark.parametrize("scale_inputs", [True, False])
+def test_a_chain_whose_inputs_outweigh_its_states_is_solved_with_them_scaled(
+        monkeypatch, scale_inputs):
+    """The strategy's solves of a light, short chain build the transcription with its inputs
+    scaled by input_scale (unless scale_inputs is off); the note's chain's unscaled."""
+    built = []
+
+    class Stop(Exception):
+        pass
+
+    def record(problem, knots, times=None, scale=None):
+        built.append(scale)
+        raise Stop
+
+    monkeypatch.setattr(strategy_module, "HermiteSimpson", record)
+    light = AcrobotParams(masses=(0.52, 0.63), lengths=(0.2, 0.3), com=(0.2, 0.26),
+                          inertias=(0.011, 0.01), torque_limit=6.0)
+    for params in (light, default_params(2)):
+        problem = SwingUpProblem(params, knots=49, duration=2.0)
+        with pytest.raises(Stop):
+            strategy_module._solve(problem, 11, None, "ipopt", 10, 1e-6, "seed", "start 1",
+                                   scale_inputs=scale_inputs)
+    factor = input_scale(light, 49, 2.0)
+    if scale_inputs:
+        np.testing.assert_array_equal(built[0], [1, 1, 1, 1, factor])
+    else:
+        assert built[0] is None
+    assert built[1] is None

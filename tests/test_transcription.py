@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 from pydrake.autodiffutils import ExtractGradient, InitializeAutoDiff
@@ -9,12 +11,15 @@ from pydrake.autodiffutils import ExtractGradient, InitializeAutoDiff
 from drake_acrobot import AcrobotParams, default_params
 from drake_acrobot.dircol import build as _build
 from drake_acrobot.dynamics import ChainDynamics
+from drake_acrobot.errors import ProblemError
 from drake_acrobot.plant import load_acrobot
 from drake_acrobot.swingup import SwingUpProblem
 from drake_acrobot.transcription import (
+    INPUT_COLUMN_RATIO,
     SEGMENTS_PER_CONSTRAINT,
     HermiteSimpson,
     hermite_trajectories,
+    input_scale,
 )
 
 
@@ -139,3 +144,89 @@ def test_reconstruction_interpolates_the_knots_with_the_dynamics_as_slopes():
         assert np.allclose(x_traj.EvalDerivative(t[k], 1).ravel(),
                            ChainDynamics(p).dynamics(x[k], u[k]))
     assert u_traj.value(0.25)[0, 0] == pytest.approx(0.5 * (u[0, 0] + u[1, 0]))
+
+
+class _Solution:
+    """A solver's result as :meth:`HermiteSimpson.samples` reads one: ``z`` at every variable."""
+
+    def __init__(self, prog, z):
+        self.prog, self.z = prog, z
+
+    def GetSolution(self, variables):  # noqa: N802 (Drake's name)
+        return np.vectorize(lambda v: self.z[self.prog.FindDecisionVariableIndex(v)],
+                            otypes=[float])(variables)
+
+
+def _program_point(program, X, U, h=None):
+    """The program's variable vector holding X, U (and h) where the program keeps them."""
+    prog = program.prog
+    z = np.zeros(prog.num_vars())
+    z[[prog.FindDecisionVariableIndex(v) for v in program.X.ravel()]] = X.ravel()
+    z[[prog.FindDecisionVariableIndex(v) for v in program.U.ravel()]] = U.ravel()
+    if h is not None:
+        z[prog.FindDecisionVariableIndex(program.h[0])] = h
+    return z
+
+
+@pytest.mark.parametrize("free", [False, True])
+def test_a_scaled_program_is_the_same_program_in_other_units(free):
+    """Variables x / s_x, u / s_u: the same defects, cost, bounds, guess and samples, and the
+    Jacobian chained by the scale."""
+    rng = np.random.default_rng(8)
+    params = _random_params(3, rng, torque_limit=(4.0, None, 6.0), actuated_joints=(1, 2, 3))
+    problem = replace(_problem(params, knots=25, free=free), angle_bound=3.0, speed_bound=20.0)
+    scale = rng.uniform(0.1, 5.0, params.n_states + params.n_inputs)
+    plain, scaled = HermiteSimpson(problem, 25), HermiteSimpson(problem, 25, scale=scale)
+    sx, su = scale[:params.n_states], scale[params.n_states:]
+    X, U = rng.normal(size=(25, params.n_states)), rng.normal(size=(25, params.n_inputs))
+    h = 0.2 if free else None
+    z, zs = (np.concatenate([X.ravel(), U.ravel(), [h] if free else []]),
+             np.concatenate([(X / sx).ravel(), (U / su).ravel(), [h] if free else []]))
+    (d, J), (ds, Js) = plain.defects(z, jacobian=True), scaled.defects(zs, jacobian=True)
+    assert np.allclose(ds, d, rtol=1e-12, atol=1e-12)
+    chain = np.concatenate([np.tile(sx, 25), np.tile(su, 25), [1.0] if free else []])
+    assert np.allclose(Js, J * chain, rtol=1e-12, atol=1e-12)
+
+    def cost(program, X, U):
+        point = _program_point(program, X, U, h)
+        return sum(program.prog.EvalBinding(b, point)[0] for b in program.prog.GetAllCosts())
+
+    assert cost(scaled, X / sx, U / su) == pytest.approx(cost(plain, X, U), rel=1e-12)
+    unit = {v.get_id(): s for row in scaled.X for v, s in zip(row, sx, strict=True)}
+    unit |= {v.get_id(): s for row in scaled.U for v, s in zip(row, su, strict=True)}
+    unit |= {v.get_id(): 1.0 for v in ([] if scaled.h is None else scaled.h)}
+    for ours, theirs in zip(scaled.prog.bounding_box_constraints(),
+                            plain.prog.bounding_box_constraints(), strict=True):
+        units = np.array([unit[v.get_id()] for v in ours.variables()])
+        for got, want in ((ours.evaluator().lower_bound(), theirs.evaluator().lower_bound()),
+                          (ours.evaluator().upper_bound(), theirs.evaluator().upper_bound())):
+            assert np.allclose(got * units, want)  # the same box in physical units
+    t = np.linspace(0.0, 4.0, 25)
+    for program in (plain, scaled):
+        program.set_initial_trajectory(*hermite_trajectories(params, t, X, U))
+    guess = scaled.prog.GetInitialGuess(scaled.X) * sx
+    assert np.allclose(guess, plain.prog.GetInitialGuess(plain.X))
+    _, x, u = scaled.samples(_Solution(scaled.prog, _program_point(scaled, X / sx, U / su, h)))
+    assert np.allclose(x, X) and np.allclose(u, U)
+
+
+@pytest.mark.parametrize("scale", [np.zeros(8), -np.ones(8), np.ones(7), np.full(8, np.nan)])
+def test_a_scale_that_is_not_one_positive_number_per_state_and_input_is_refused(scale):
+    with pytest.raises(ProblemError, match="scale must hold 8 positive numbers"):
+        HermiteSimpson(_problem(default_params(3)), 7, scale=scale)
+
+
+def test_inputs_that_outweigh_the_states_in_the_jacobian_are_scaled_down_to_the_ratio():
+    """A light, short chain (the DFKI acrobot's links) moves far more per N*m than the note's:
+    its inputs' Jacobian columns outweigh the states' and are scaled to INPUT_COLUMN_RATIO
+    times them; the note's chain is left as it is."""
+    light = AcrobotParams(masses=(0.52, 0.63), lengths=(0.2, 0.3), com=(0.2, 0.26),
+                          inertias=(0.011, 0.01), torque_limit=6.0)
+    assert input_scale(default_params(2), 49, 4.0) == 1.0
+    factor = input_scale(light, 49, 2.0)
+    assert 0.0 < factor < 1.0
+    program = HermiteSimpson(_problem(light, knots=49), 49, scale=np.r_[np.ones(4), factor])
+    _, J = program.defects(np.zeros(49 * 5), jacobian=True)
+    norms = np.linalg.norm(J, axis=0)
+    ratio = np.median(norms[49 * 4:]) / np.median(norms[:49 * 4])
+    assert ratio == pytest.approx(INPUT_COLUMN_RATIO, rel=1e-9)
