@@ -81,6 +81,7 @@ class _Hanging:
         self.x_start = self.x_goal = np.zeros(params.n_states)
         self.angle_bound = self.speed_bound = None
 
+
 class _Block:
     """Knots ``first .. first + knots - 1`` of the grid and their segments: where x_k, u_k (and
     h) sit in the block's variable vector (X rows, then U rows, then h), its defect rows, and
