@@ -64,22 +64,14 @@ def input_scale(params: AcrobotParams, knots: int, duration: float) -> float:
     most ``INPUT_COLUMN_RATIO`` times the states' (median column norms); 1.0 where they are
     within it already. IPOPT's limited-memory Hessian converges slowly where one kind of
     variable dominates the Jacobian."""
-    program = HermiteSimpson(_Hanging(params, duration), knots)
+    from .swingup import SwingUpProblem  # the swing-up's module imports this one
+
+    program = HermiteSimpson(SwingUpProblem(params, knots=knots, duration=duration), knots)
     nx, nu = params.n_states, params.n_inputs
     _, J = program.defects(np.zeros(knots * (nx + nu)), jacobian=True)
     norms = np.linalg.norm(J, axis=0)
     ratio = np.median(norms[knots * nx:]) / np.median(norms[: knots * nx])
     return float(min(1.0, INPUT_COLUMN_RATIO / ratio))
-
-
-class _Hanging:
-    """The little of a swing-up problem :func:`input_scale` needs: a fixed ``duration`` (s),
-    hanging to hanging, no bounds but the chain's effort limits."""
-
-    def __init__(self, params: AcrobotParams, duration: float):
-        self.params, self.duration = params, duration
-        self.x_start = self.x_goal = np.zeros(params.n_states)
-        self.angle_bound = self.speed_bound = None
 
 
 class _Block:
@@ -169,9 +161,12 @@ class HermiteSimpson:
 
     # ------------------------------------------------------------------ building
     def _scaled(self, block: _Block) -> _Block:
-        """``block`` with the scale of each of its variables (``scale``: X rows, U rows, h)."""
-        block.scale = np.concatenate([np.tile(self.sx, block.knots), np.tile(self.su, block.knots),
-                                      [1.0] if block.free else []])
+        """``block`` with the scale of each of its variables (``scale``: X rows, U rows, h;
+        None where every scale is 1, so that an unscaled program does no scaling work)."""
+        unscaled = np.all(self.sx == 1.0) and np.all(self.su == 1.0)
+        block.scale = None if unscaled else np.concatenate(
+            [np.tile(self.sx, block.knots), np.tile(self.su, block.knots),
+             [1.0] if block.free else []])
         return block
 
     def _add_bounds(self, problem) -> None:
@@ -222,7 +217,8 @@ class HermiteSimpson:
 
     def _block_defects(self, block: _Block, z: np.ndarray, jacobian: bool):
         """Defects at the block's (scaled) variables ``z``, and with ``jacobian`` d/dz."""
-        z = z * block.scale
+        if block.scale is not None:
+            z = z * block.scale
         k, nx, nu = block.knots, self.nx, self.nu
         X = z[: k * nx].reshape(k, nx)
         U = z[k * nx: k * (nx + nu)].reshape(k, nu)
@@ -240,7 +236,8 @@ class HermiteSimpson:
             return (xdc - model.dynamics(xc, uc)).ravel()
         fc, Ac, Bc = model.dynamics_and_jacobians(xc, uc)
         d = (xdc - fc).ravel()
-        return d, self._jacobian(block, h, x0, x1, f0, f1, A, Bu, Ac, Bc) * block.scale
+        J = self._jacobian(block, h, x0, x1, f0, f1, A, Bu, Ac, Bc)
+        return d, (J if block.scale is None else J * block.scale)
 
     def _jacobian(self, block: _Block, h, x0, x1, f0, f1, A, Bu, Ac, Bc) -> np.ndarray:
         nx = self.nx
