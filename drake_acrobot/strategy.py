@@ -661,13 +661,28 @@ class Strategy:
                 f"{f'{self.hops} hops from the cheapest, ranked alike; ' if self.hops else ''}"
                 f"{self._describe_budget()}"
                 f"the cheapest -> "
-                f"[{_stage_names(self.polish_path())}]")
+                f"[{_stage_names(self.polish_path())}]"
+                f"{self._describe_scale(problem)}")
 
     def _describe_direct(self, problem) -> str:
         if not self.direct_starts:
             return ""
         path = self.search_path(problem, Start(1, direct=True))
         return f"{self.direct_starts} direct starts x [{_stage_names(path)}]; "
+
+    def _describe_scale(self, problem) -> str:
+        factor = self.input_scale_for(problem)
+        if factor == 1.0:
+            return ""
+        return (f"; the inputs scaled by {factor:.3g} on the NumPy transcription (their "
+                f"collocation-Jacobian columns outweigh the states')")
+
+    def input_scale_for(self, problem) -> float:
+        """The factor the NumPy transcription's inputs are scaled by for ``problem``
+        (:func:`~drake_acrobot.transcription.input_scale`; 1.0 without ``scale_inputs``)."""
+        if not self.scale_inputs:
+            return 1.0
+        return input_scale(problem.params, problem.knots, problem.nominal_duration)
 
     def _describe_budget(self) -> str:
         if self.budget_s is None:

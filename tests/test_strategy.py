@@ -834,3 +834,8 @@ def test_a_chain_whose_inputs_outweigh_its_states_is_solved_with_them_scaled(
     else:
         assert built[0] is None
     assert built[1] is None
+    # The strategy as run says so, for the light chain only and only with scale_inputs.
+    strategy = Strategy(scale_inputs=scale_inputs)
+    said = strategy.describe(SwingUpProblem(light, knots=49, duration=2.0))
+    assert (f"the inputs scaled by {factor:.3g} on the NumPy transcription" in said) == scale_inputs
+    assert "scaled" not in strategy.describe(SwingUpProblem(default_params(2), knots=49))
