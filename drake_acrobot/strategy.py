@@ -833,15 +833,13 @@ def run_path(problem, begin, stages: Sequence, strategy: Strategy, refiner: str,
 
 
 def _solve(problem, knots, guess, solver, max_iterations, tolerance, stage, label,
-           times=None, warm_start=False, scale_inputs=True):
-    """One solve of the NumPy transcription; ``scale_inputs``: with the inputs scaled by
-    :func:`~drake_acrobot.transcription.input_scale` of the problem's own grid."""
+           times=None, warm_start=False, input_factor=1.0):
+    """One solve of the NumPy transcription, its inputs scaled by ``input_factor``
+    (:meth:`Strategy.input_scale_for`)."""
     scale = None
-    if scale_inputs:
-        factor = input_scale(problem.params, problem.knots, problem.nominal_duration)
-        if factor != 1.0:
-            scale = np.r_[np.ones(problem.params.n_states),
-                          np.full(problem.params.n_inputs, factor)]
+    if input_factor != 1.0:
+        scale = np.r_[np.ones(problem.params.n_states),
+                      np.full(problem.params.n_inputs, input_factor)]
     program = HermiteSimpson(problem, knots, times=times, scale=scale)
     program.set_initial_trajectory(*guess)
     begin = time.perf_counter()
@@ -893,7 +891,7 @@ def _seed(problem, start: Start, stage: Seed, strategy: Strategy, label):
     if stage.hold_duration:
         problem = with_duration(problem, start.duration or problem.nominal_duration)
     return _solve(problem, stage.knots, guess, stage.solver, cap, stage.tolerance,
-                  "seed", label, scale_inputs=strategy.scale_inputs)
+                  "seed", label, input_factor=strategy.input_scale_for(problem))
 
 
 def _refine(problem, samples, warp, stage: Refine, strategy: Strategy, refiner, label):
@@ -910,7 +908,7 @@ def _refine(problem, samples, warp, stage: Refine, strategy: Strategy, refiner, 
         guess = hermite_trajectories(problem.params, *samples)
     cap = stage.max_iterations or strategy.refine_iterations_for(knots)
     return _solve(problem, knots, guess, stage.solver or refiner, cap, stage.tolerance,
-                  "refine", label, scale_inputs=strategy.scale_inputs)
+                  "refine", label, input_factor=strategy.input_scale_for(problem))
 
 
 def _mesh(problem, samples, stage: Mesh, strategy: Strategy, label):
@@ -984,7 +982,7 @@ def _mesh_move(problem, strategy, stage: Mesh, samples, times, label):
     report = _solve(problem, len(times), hermite_trajectories(problem.params, *samples),
                     stage.solver, strategy.refine_iterations_for(len(times)), strategy.tolerance,
                     "mesh", label, times=times, warm_start=MESH_WARM_START,
-                    scale_inputs=strategy.scale_inputs)
+                    input_factor=strategy.input_scale_for(problem))
     finite = report.success and all(np.all(np.isfinite(a)) for a in report.samples)
     errors = (knot_integration_errors(problem.params, *report.samples) if finite
               else np.array([math.inf]))

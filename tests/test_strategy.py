@@ -45,7 +45,7 @@ class Script:
         monkeypatch.setattr(strategy_module, "_final", self.final)
 
     def solve(self, problem, knots, guess, solver, max_iterations, tolerance, stage, label,
-              times=None, warm_start=False, scale_inputs=True):
+              times=None, warm_start=False, input_factor=1.0):
         limited = problem.params.limited
         self.calls.append((label, stage, knots, solver, max_iterations, limited))
         self.limits.append((label, stage, problem.params.torque_limit))
@@ -823,11 +823,11 @@ def test_a_chain_whose_inputs_outweigh_its_states_is_solved_with_them_scaled(
     monkeypatch.setattr(strategy_module, "HermiteSimpson", record)
     light = AcrobotParams(masses=(0.52, 0.63), lengths=(0.2, 0.3), com=(0.2, 0.26),
                           inertias=(0.011, 0.01), torque_limit=6.0)
-    for params in (light, default_params(2)):
+    for params in (light, default_params(2)):  # a seed stage, as a path runs it
         problem = SwingUpProblem(params, knots=49, duration=2.0)
         with pytest.raises(Stop):
-            strategy_module._solve(problem, 11, None, "ipopt", 10, 1e-6, "seed", "start 1",
-                                   scale_inputs=scale_inputs)
+            strategy_module._seed(problem, Start(1), Seed(11), Strategy(scale_inputs=scale_inputs),
+                                  "start 1")
     factor = input_scale(light, 49, 2.0)
     if scale_inputs:
         np.testing.assert_array_equal(built[0], [1, 1, 1, 1, factor])
