@@ -146,11 +146,28 @@ class CasadiSolve:
     duration: float
 
 
+HESSIANS = {
+    "exact": {},
+    # IPOPT as the package runs it through Drake, which hands its solvers no Hessian
+    # (RobotLocomotion/drake#18292): limited-memory quasi-Newton, a looser overall tolerance
+    # with a tight constraint tolerance (drake_acrobot.solvers).
+    "limited-memory": {"hessian_approximation": "limited-memory", "tol": 1e-4,
+                       "constr_viol_tol": 1e-8},
+}
+"""IPOPT's options per ``hessian`` of :func:`solve_swingup_casadi`."""
+
+
 def solve_swingup_casadi(params, *, knots=41, duration=4.0, torque_limit=10.0,
-                         guess_x=None, guess_u=None, free=None, print_level=0) -> CasadiSolve:
+                         guess_x=None, guess_u=None, free=None, print_level=0,
+                         hessian="exact", ipopt_options=None) -> CasadiSolve:
     """Min-effort swing-up from the straight line (or the guess given): of fixed ``duration``
     (s), or with ``free = (lo, hi)`` of a duration free in [lo, hi] s, one more variable,
-    started at ``duration`` (the knot spacing ``T / (K - 1)`` then symbolic)."""
+    started at ``duration`` (the knot spacing ``T / (K - 1)`` then symbolic). ``hessian``:
+    "exact" (CasADi's second derivatives, as an expert writes it) or "limited-memory" (the
+    quasi-Newton IPOPT the package runs through Drake, its options: :data:`HESSIANS`);
+    ``ipopt_options``: more of IPOPT's options (e.g. an output file), over those."""
+    if hessian not in HESSIANS:
+        raise ValueError(f"hessian must be one of {', '.join(HESSIANS)}, got {hessian!r}")
     begin = time.perf_counter()
     n, nu, K = params.n_links, params.n_inputs, knots
     f = closed_form_dynamics(params)
@@ -167,7 +184,8 @@ def solve_swingup_casadi(params, *, knots=41, duration=4.0, torque_limit=10.0,
     z = ca.vertcat(ca.vec(X), ca.vec(U), *([T] if free is not None else []))
     solver = ca.nlpsol("swingup", "ipopt", {"x": z, "f": cost, "g": ca.vec(defects)},
                        {"print_time": False, "ipopt": {"print_level": print_level,
-                                                       "max_iter": 3000}})
+                                                       "max_iter": 3000, **HESSIANS[hessian],
+                                                       **(ipopt_options or {})}})
     x0, xf = np.zeros(2 * n), np.zeros(2 * n)
     xf[0] = np.pi
     inf = np.inf

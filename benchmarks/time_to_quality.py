@@ -18,6 +18,10 @@ accurate optimum known: ``--target``, else the row's stored knots in
   the duration is one more variable, each start's drawn uniformly in [LO, HI]), each solve timed
   (CasADi's build included); a solve hits if its accurate cost is within 1 % of the target.
   Its expected time to quality is the total solve time over the hits ("never" without one);
+* CasADi with the package's Hessian (``--peers casadi-lbfgs``): the same, but IPOPT on its
+  limited-memory quasi-Newton approximation with the package's tolerances, as Drake runs the
+  package's IPOPT (Drake hands its solvers no Hessian): the expert's multi-start without the
+  one thing the package cannot have;
 * Crocoddyl (``--peers crocoddyl``, :mod:`crocoddyl_peer`): Box-FDDP on RK4 steps of 20 ms
   from the same random guesses, zero controls; a solve counts as a plan if it converged with
   its terminal state within the mesh tolerance (1e-2) of the upright, and hits as CasADi's
@@ -29,6 +33,7 @@ Needs the ``bench`` extra (``pip install -e '.[bench]'``; Crocoddyl: the pins in
 
     python benchmarks/time_to_quality.py --problem 4 --target 53.99 --starts 24
     python benchmarks/time_to_quality.py --problem 4 --target 53.99 --peers crocoddyl
+    python benchmarks/time_to_quality.py --row random 3 --peers casadi casadi-lbfgs
     python benchmarks/time_to_quality.py --free 2 6 --target 26.96
     python benchmarks/time_to_quality.py --problem 4 --target 53.99 --quick
     python benchmarks/time_to_quality.py --problem 4 --torque-limit 5 --target 77.095
@@ -98,14 +103,14 @@ def random_guess(problem, rng) -> tuple[np.ndarray, float]:
     return np.vstack([q, qd]), T
 
 
-def casadi_start(problem, guess):
+def casadi_start(problem, guess, hessian="exact"):
     """One CasADi solve: (seconds, the knots as a plan or None if it failed, a note)."""
     from casadi_hs import solve_swingup_casadi
 
     guess_x, T = guess
     solve = solve_swingup_casadi(problem.params, knots=problem.knots, duration=T,
                                  torque_limit=problem.params.torque_limit, guess_x=guess_x,
-                                 free=free_bounds(problem))
+                                 free=free_bounds(problem), hessian=hessian)
     plan = _Plan(solve.X, solve.U, solve.duration) if solve.success else None
     note = "ok" if solve.success else "failed"
     return solve.build_s + solve.solve_s, plan, f"{note}, T = {solve.duration:.2f} s"
@@ -128,7 +133,13 @@ def crocoddyl_start(problem, guess):
     return solve.build_s + solve.solve_s, plan, note
 
 
-PEERS = {"casadi": casadi_start, "crocoddyl": crocoddyl_start}
+def casadi_lbfgs_start(problem, guess):
+    """One CasADi solve with IPOPT's limited-memory Hessian, as the package's IPOPT runs."""
+    return casadi_start(problem, guess, hessian="limited-memory")
+
+
+PEERS = {"casadi": casadi_start, "casadi-lbfgs": casadi_lbfgs_start,
+         "crocoddyl": crocoddyl_start}
 
 
 def scored_cost(problem, plan) -> tuple[float, float]:

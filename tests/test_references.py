@@ -170,6 +170,49 @@ def test_the_casadi_peer_plans_the_chain_the_package_plans(params):
     np.testing.assert_array_equal(bounds, params.effort_limits)
 
 
+def test_the_quasi_newton_peer_is_casadi_with_the_packages_hessian(monkeypatch):
+    """Scripted CasADi (no solve): ``casadi-lbfgs`` runs the same transcription and guess as
+    ``casadi``, asking IPOPT for the limited-memory Hessian the package's IPOPT has."""
+    calls = []
+
+    def solve(params, **kwargs):
+        calls.append(kwargs)
+        K = kwargs["knots"]
+        return argparse.Namespace(success=True, X=np.zeros((4, K)), U=np.zeros((1, K)),
+                                  duration=kwargs["duration"], build_s=0.5, solve_s=1.0)
+
+    monkeypatch.setitem(sys.modules, "casadi_hs", argparse.Namespace(solve_swingup_casadi=solve))
+    problem = quality.problem_named(["2-link", "4"], 7)[1]
+    guess = time_to_quality.random_guess(problem, np.random.default_rng(0))
+    for name in ("casadi", "casadi-lbfgs"):
+        seconds, plan, note = time_to_quality.PEERS[name](problem, guess)
+        assert (seconds, plan.knots, note) == (1.5, problem.knots, "ok, T = 4.00 s")
+    exact, quasi = calls
+    assert (exact["hessian"], quasi["hessian"]) == ("exact", "limited-memory")
+    assert {k: v for k, v in exact.items() if k not in ("hessian", "guess_x")} == \
+        {k: v for k, v in quasi.items() if k not in ("hessian", "guess_x")}
+    np.testing.assert_array_equal(exact["guess_x"], quasi["guess_x"])
+
+
+def test_the_casadi_peer_refuses_an_unknown_hessian_and_hands_ipopt_the_quasi_newton_one(
+        tmp_path):
+    """The bench extra (skipped without CasADi): IPOPT's own list of the options it was
+    given says limited-memory, with the package's tolerances (one iteration, nothing
+    solved)."""
+    casadi_hs = pytest.importorskip("casadi_hs", exc_type=ImportError)
+    params = default_params(2)
+    with pytest.raises(ValueError, match="hessian must be one of exact, limited-memory"):
+        casadi_hs.solve_swingup_casadi(params, knots=11, hessian="bfgs")
+    log = tmp_path / "ipopt.log"
+    casadi_hs.solve_swingup_casadi(params, knots=11, hessian="limited-memory", ipopt_options={
+        "output_file": str(log), "file_print_level": 3, "print_user_options": "yes",
+        "max_iter": 1})
+    given = dict(line.split()[:3:2] for line in log.read_text().splitlines()
+                 if line.strip().endswith("yes") and " = " in line)
+    assert given["hessian_approximation"] == "limited-memory"
+    assert (float(given["tol"]), float(given["constr_viol_tol"])) == (1e-4, 1e-8)
+
+
 @pytest.mark.parametrize("ours, peer, expected", [
     (5.0, 10.0, "0.50"), (5.0, float("inf"), "0 (never)"),
     (float("inf"), 10.0, "inf (the package never)"),
