@@ -10,6 +10,7 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
 import goal_search  # noqa: E402  (benchmarks/goal_search.py)
+import iteration_cost  # noqa: E402  (benchmarks/iteration_cost.py)
 import quality  # noqa: E402  (benchmarks/quality.py)
 import time_to_quality  # noqa: E402  (benchmarks/time_to_quality.py)
 
@@ -211,6 +212,25 @@ def test_the_casadi_peer_refuses_an_unknown_hessian_and_hands_ipopt_the_quasi_ne
                  if line.strip().endswith("yes") and " = " in line)
     assert given["hessian_approximation"] == "limited-memory"
     assert (float(given["tol"]), float(given["constr_viol_tol"])) == (1e-4, 1e-8)
+
+
+IPOPT_TAIL = """Number of Iterations....: 28
+
+Number of objective function evaluations             = 31
+Total seconds in IPOPT (w/o function evaluations)    =      0.140
+Total seconds in NLP function evaluations            =      0.168
+"""
+
+
+def test_the_iteration_cost_reads_ipopts_own_and_the_evaluations_time_per_iteration():
+    stats = iteration_cost.parse_ipopt_log(IPOPT_TAIL)
+    assert stats == {"iterations": 28, "ipopt_s": 0.140, "evaluations_s": 0.168}
+    own, evaluations = iteration_cost.per_iteration(stats)
+    assert own == pytest.approx(5.0) and evaluations == pytest.approx(6.0)
+    older = IPOPT_TAIL.replace("Total seconds", "Total CPU seconds")  # IPOPT before 3.14
+    assert iteration_cost.parse_ipopt_log(older) == stats
+    with pytest.raises(ValueError, match="no time of its own"):
+        iteration_cost.parse_ipopt_log(IPOPT_TAIL.splitlines()[0])
 
 
 @pytest.mark.parametrize("ours, peer, expected", [
