@@ -6,10 +6,12 @@ per angle, zero inputs), solved directly on the row's knots at its effort limits
 start, by (d) the package's NumPy transcription (:class:`~drake_acrobot.transcription.
 HermiteSimpson`) through Drake's IPOPT with the package's options, and by (c) the CasADi
 transcription (:mod:`casadi_hs`) through CasADi's IPOPT with the same limited-memory Hessian
-and tolerances (``hessian="limited-memory"``). IPOPT's own timing statistics split each
-solve into its own work (factorizations, back-solves, the quasi-Newton update) and the time
-in the problem's function evaluations; both are printed per iteration, with the medians over
-the starts and their ratios d/c (measured side by side: the machine's load is common to both).
+and tolerances (``hessian="limited-memory"``). Each start's line says whether
+it solved (IPOPT's success) and in how many iterations; IPOPT's own timing statistics split
+each solve into its own work (factorizations, back-solves, the quasi-Newton update) and the
+time in the problem's function evaluations, both printed per iteration, with the medians
+over the starts and their ratios d/c (measured side by side: the machine's load is common
+to both).
 
     python benchmarks/iteration_cost.py [--row 2-link 4] [--starts 8] [--max-iterations 300]
 """
@@ -74,8 +76,8 @@ def drake_solve(problem, guess_x, duration, max_iterations, log: Path) -> dict[s
     solver = SOLVERS["ipopt"]()
     options = _options("ipopt", log, max_iterations, TOLERANCE, False)
     options.SetOption(solver.solver_id(), "print_timing_statistics", "yes")
-    solver.Solve(program.prog, None, options)
-    return parse_ipopt_log(log.read_text())
+    result = solver.Solve(program.prog, None, options)
+    return {**parse_ipopt_log(log.read_text()), "success": bool(result.is_success())}
 
 
 def casadi_solve(problem, guess_x, duration, max_iterations, log: Path) -> dict[str, float]:
@@ -83,13 +85,13 @@ def casadi_solve(problem, guess_x, duration, max_iterations, log: Path) -> dict[
     Hessian and tolerances."""
     from casadi_hs import solve_swingup_casadi
 
-    solve_swingup_casadi(problem.params, knots=problem.knots, duration=duration,
+    solve = solve_swingup_casadi(problem.params, knots=problem.knots, duration=duration,
                          torque_limit=problem.params.torque_limit, guess_x=guess_x,
                          hessian="limited-memory",
                          ipopt_options={"output_file": str(log), "file_print_level": 3,
                                         "print_timing_statistics": "yes",
                                         "max_iter": max_iterations})
-    return parse_ipopt_log(log.read_text())
+    return {**parse_ipopt_log(log.read_text()), "success": solve.success}
 
 
 def main(argv=None) -> int:
@@ -111,8 +113,8 @@ def main(argv=None) -> int:
     rng = np.random.default_rng(args.seed)
     rows = {"drake": [], "casadi": []}
     print(f"# {name}, {problem.knots} knots, {args.starts} random starts (seed {args.seed})")
-    print("start | (d) drake: iterations, IPOPT ms/it, evaluations ms/it | "
-          "(c) casadi: iterations, IPOPT ms/it, evaluations ms/it")
+    print("start | (d) drake: solved, iterations, IPOPT ms/it, evaluations ms/it | "
+          "(c) casadi: solved, iterations, IPOPT ms/it, evaluations ms/it")
     with tempfile.TemporaryDirectory(prefix="iteration_cost_") as tmp:
         for j in range(args.starts):
             guess_x, duration = random_guess(problem, rng)
@@ -121,14 +123,16 @@ def main(argv=None) -> int:
                 stats = solve(problem, guess_x, duration, args.max_iterations,
                               Path(tmp) / f"{side}.log")
                 own, evaluations = per_iteration(stats)
-                rows[side].append((own, evaluations))
-                cells.append(f"{stats['iterations']:5.0f} {own:6.2f} {evaluations:6.2f}")
+                rows[side].append((own, evaluations, stats["success"]))
+                cells.append(f"{'ok  ' if stats['success'] else 'fail'} {stats['iterations']:5.0f} "
+                             f"{own:6.2f} {evaluations:6.2f}")
             print(f"{j + 1:5d} | {cells[0]} | {cells[1]}", flush=True)
     medians = {side: [statistics.median(r[k] for r in rows[side]) for k in (0, 1)]
                for side in rows}
     for side, (own, evaluations) in medians.items():
-        print(f"# {side}: median IPOPT {own:.2f} ms/it, evaluations {evaluations:.2f} ms/it, "
-              f"together {own + evaluations:.2f} ms/it")
+        solved = sum(r[2] for r in rows[side])
+        print(f"# {side}: solved {solved}/{args.starts}; median IPOPT {own:.2f} ms/it, "
+              f"evaluations {evaluations:.2f} ms/it, together {own + evaluations:.2f} ms/it")
     d, c = medians["drake"], medians["casadi"]
     print(f"# ratio drake/casadi: IPOPT {d[0] / c[0]:.2f}, evaluations {d[1] / c[1]:.2f}, "
           f"together {sum(d) / sum(c):.2f}")
