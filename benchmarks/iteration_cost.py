@@ -65,9 +65,10 @@ def per_iteration(stats: dict[str, float]) -> tuple[float, float]:
     return 1e3 * stats["ipopt_s"] / n, 1e3 * stats["evaluations_s"] / n
 
 
-def drake_solve(problem, guess_x, duration, max_iterations, log: Path) -> dict[str, float]:
+def drake_solve(problem, guess_x, duration, max_iterations, log: Path) -> dict:
     """The package's transcription from ``guess_x`` through Drake's IPOPT (the package's
-    options, plus IPOPT's timing statistics)."""
+    options, plus IPOPT's timing statistics): :func:`parse_ipopt_log`'s figures and
+    ``success``."""
     from pydrake.trajectories import PiecewisePolynomial
 
     program = HermiteSimpson(problem, problem.knots)
@@ -80,17 +81,16 @@ def drake_solve(problem, guess_x, duration, max_iterations, log: Path) -> dict[s
     return {**parse_ipopt_log(log.read_text()), "success": bool(result.is_success())}
 
 
-def casadi_solve(problem, guess_x, duration, max_iterations, log: Path) -> dict[str, float]:
+def casadi_solve(problem, guess_x, duration, max_iterations, log: Path) -> dict:
     """The CasADi transcription from ``guess_x``, IPOPT with the package's limited-memory
-    Hessian and tolerances."""
+    Hessian and tolerances: :func:`parse_ipopt_log`'s figures and ``success``."""
     from casadi_hs import solve_swingup_casadi
 
-    solve = solve_swingup_casadi(problem.params, knots=problem.knots, duration=duration,
-                         torque_limit=problem.params.torque_limit, guess_x=guess_x,
-                         hessian="limited-memory",
-                         ipopt_options={"output_file": str(log), "file_print_level": 3,
-                                        "print_timing_statistics": "yes",
-                                        "max_iter": max_iterations})
+    solve = solve_swingup_casadi(
+        problem.params, knots=problem.knots, duration=duration,
+        torque_limit=problem.params.torque_limit, guess_x=guess_x, hessian="limited-memory",
+        ipopt_options={"output_file": str(log), "file_print_level": 3,
+                       "print_timing_statistics": "yes", "max_iter": max_iterations})
     return {**parse_ipopt_log(log.read_text()), "success": solve.success}
 
 
