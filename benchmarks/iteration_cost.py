@@ -32,14 +32,14 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from quality import problem_named  # noqa: E402
 from time_to_quality import random_guess  # noqa: E402
 
-from drake_acrobot.solvers import SOLVERS, _options  # noqa: E402
+from drake_acrobot.solvers import _ITERATION_PATTERNS, SOLVERS, _options  # noqa: E402
 from drake_acrobot.transcription import HermiteSimpson  # noqa: E402
 
 TOLERANCE = 1e-8
 """The constraint tolerance of both sides (the package's refinements')."""
 
 _PATTERNS = {  # key: (what it is, its line in IPOPT's output)
-    "iterations": ("iteration count", r"Number of Iterations\.+:\s+(\d+)"),
+    "iterations": ("iteration count", _ITERATION_PATTERNS["ipopt"].pattern),  # the package's
     "ipopt_s": ("time of its own",
                 r"Total (?:CPU )?seconds in IPOPT \(w/o function evaluations\)\s+=\s+([\d.]+)"),
     "evaluations_s": ("time in function evaluations",
