@@ -27,6 +27,8 @@ import casadi as ca
 import numpy as np
 
 from drake_acrobot.dynamics import ChainDynamics, actuation_matrix, chain_terms
+from drake_acrobot.solvers import IPOPT_TOL
+from drake_acrobot.strategy import DEFAULT_STRATEGY
 
 
 def _axes_matrix(params) -> np.ndarray:
@@ -150,9 +152,9 @@ HESSIANS = {
     "exact": {},
     # IPOPT as the package runs it through Drake, which hands its solvers no Hessian
     # (RobotLocomotion/drake#18292): limited-memory quasi-Newton, a looser overall tolerance
-    # with a tight constraint tolerance (drake_acrobot.solvers).
-    "limited-memory": {"hessian_approximation": "limited-memory", "tol": 1e-4,
-                       "constr_viol_tol": 1e-8},
+    # with the strategy's constraint tolerance (drake_acrobot.solvers, .strategy).
+    "limited-memory": {"hessian_approximation": "limited-memory", "tol": IPOPT_TOL,
+                       "constr_viol_tol": DEFAULT_STRATEGY.tolerance},
 }
 """IPOPT's options per ``hessian`` of :func:`solve_swingup_casadi`."""
 

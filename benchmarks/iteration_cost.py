@@ -33,9 +33,10 @@ from quality import problem_named  # noqa: E402
 from time_to_quality import random_guess  # noqa: E402
 
 from drake_acrobot.solvers import _ITERATION_PATTERNS, SOLVERS, _options  # noqa: E402
+from drake_acrobot.strategy import DEFAULT_STRATEGY  # noqa: E402
 from drake_acrobot.transcription import HermiteSimpson  # noqa: E402
 
-TOLERANCE = 1e-8
+TOLERANCE = DEFAULT_STRATEGY.tolerance
 """The constraint tolerance of both sides (the package's refinements')."""
 
 _PATTERNS = {  # key: (what it is, its line in IPOPT's output)

@@ -85,6 +85,11 @@ IPOPT_WARM_START = {"mu_strategy": "monotone", "mu_init": 1e-6, "bound_push": 1e
                     "bound_frac": 1e-8, "bound_mult_init_method": "mu-based"}
 
 
+IPOPT_TOL = 1e-4
+"""IPOPT's overall tolerance: its quasi-Newton (Drake gives it no Hessian) certifies optimality
+slowly; this looser tolerance with a tight constraint tolerance keeps plans feasible."""
+
+
 NLOPT_WARM_XTOL = 1e-6
 
 NLOPT_WARM_CONSTRAINT_TOL = 1e-6
@@ -109,9 +114,7 @@ def _options(name: str, log: Path, max_iterations: int, tolerance: float,
         opts.SetOption(sid, "file_print_level", 3)
         opts.SetOption(sid, "print_level", 0)
         opts.SetOption(sid, "max_iter", max_iterations)
-        # IPOPT's quasi-Newton (Drake gives it no Hessian) certifies optimality slowly;
-        # a looser overall tolerance with a tight constraint tolerance keeps plans feasible.
-        opts.SetOption(sid, "tol", 1e-4)
+        opts.SetOption(sid, "tol", IPOPT_TOL)
         opts.SetOption(sid, "constr_viol_tol", tolerance)
         # Drake's IPOPT factors with SPRAL, whose default matching-based scaling redoes the
         # symbolic analysis at every factorization: a third of IPOPT's time on the swing-up's
