@@ -283,8 +283,11 @@ def main(argv=None) -> int:
         wall = time.perf_counter() - begin
         cost, err = scored_cost(problem, plan) if plan.success else (math.nan, math.inf)
         ours.append((wall, cost, plan.success))
+        work = plan.work
         print(f"package: {wall:6.2f} s, {'planned' if plan.success else 'no plan'}, T = "
-              f"{plan.duration_s:.2f} s, accurate {cost:.3f} (err {err:.1e})", flush=True)
+              f"{plan.duration_s:.2f} s, accurate {cost:.3f} (err {err:.1e}); "
+              f"{work['ipopt_iterations']} IPOPT iterations in {work['solver_calls']} solver "
+              f"calls, {work['solver_time_s']:.1f} s of them", flush=True)
     hits_ours = [w for w, c, _ in ours if c <= within]
     t_ours = statistics.median(hits_ours) if hits_ours else (float("inf") if ours else math.nan)
     package = ("package (quick)" if args.quick else "package" if args.strategy is None

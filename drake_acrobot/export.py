@@ -54,6 +54,7 @@ def swingup_summary(plan, replay_reports: dict | None = None) -> dict:
         "solve_time_s": plan.solve_time_s,
         "iterations": plan.iterations,
         "evaluations": plan.evaluations,
+        "work": plan.work,
         "boundary_error": plan.boundary_error,
         "torque_limit_violation_Nm": plan.torque_violation,
         "dynamics_error_midpoint": plan.dynamics_error_midpoint,

@@ -14,6 +14,7 @@ runs lists of these; a user may declare their own (``Strategy(path=...)``).
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -252,3 +253,15 @@ class StageReport:
         """Plain-JSON form (without the knots)."""
         return {name: getattr(self, name) for name in self.__dataclass_fields__
                 if name != "samples"}
+
+
+def work_of(reports: Sequence[StageReport]) -> dict:
+    """What ``reports`` cost: ``solver_calls`` (a mesh stage's own summary, which repeats its
+    moves, is not one), ``ipopt_iterations`` (of the calls IPOPT made; SNOPT and NLopt report
+    none), ``solver_time_s`` (the calls' wall times added, s: more than the plan's wall time
+    where workers ran side by side). Iterations measure the work where a machine's load makes
+    wall times noisy."""
+    calls = [r for r in reports if r.within_tolerance is None]
+    return {"solver_calls": len(calls),
+            "ipopt_iterations": sum(r.iterations or 0 for r in calls),
+            "solver_time_s": float(sum(r.solve_time_s for r in calls))}

@@ -30,7 +30,7 @@ from .dircol import solve_on_plant
 from .errors import ProblemError
 from .params import AcrobotParams, hanging_state, upright_state
 from .solvers import available_solvers, resolve_solver
-from .stages import StageReport, Start
+from .stages import StageReport, Start, work_of
 from .strategy import (  # noqa: F401 - re-exported for the swing-up's users
     DEFAULT_STRATEGY,
     PLAIN,
@@ -251,7 +251,8 @@ class SwingUpResult:
     or retiming that found it; ``chosen`` marks the plan's), so that a user sees the
     landscape; ``notes`` say what the plan's figures alone do not (e.g.
     a free duration that ended on one of its bounds, or how many rounds a time budget ran);
-    ``strategy`` is the strategy as run (:meth:`Strategy.describe`).
+    ``strategy`` is the strategy as run (:meth:`Strategy.describe`); :attr:`work` is what the
+    search cost.
     """
 
     problem: SwingUpProblem
@@ -293,6 +294,12 @@ class SwingUpResult:
         if self.knot_tolerance is None or not self.success:
             return None
         return bool(self.knot_integration_error <= self.knot_tolerance)
+
+    @property
+    def work(self) -> dict:
+        """What the stages of this plan cost (for a goal search, those of the goal it takes):
+        :func:`~drake_acrobot.stages.work_of`."""
+        return work_of(self.stages)
 
     @property
     def effort(self) -> float:

@@ -105,6 +105,10 @@ def test_swingup_result_json_fields(swingup_dir):
     assert result["boundary_error"] < 1e-6
     assert result["strategy"].startswith("6 starts x [Seed(11")  # --quick's, as it ran
     assert not any("time budget" in note for note in result["notes"])
+    calls = [s for s in result["stages"] if s["within_tolerance"] is None]  # not mesh summaries
+    assert result["work"]["solver_calls"] == len(calls) >= 1
+    assert result["work"]["ipopt_iterations"] == sum(s["iterations"] or 0 for s in calls) > 0
+    assert result["work"]["solver_time_s"] == pytest.approx(sum(s["solve_time_s"] for s in calls))
 
 
 def test_swingup_csvs(swingup_dir):

@@ -12,7 +12,7 @@ from drake_acrobot import equations as eq
 from drake_acrobot.params import DEFAULT_MESH_TOLERANCE
 from drake_acrobot.simulate import integrate_rk4
 from drake_acrobot.solvers import available_solvers, resolve_solver
-from drake_acrobot.stages import StageReport
+from drake_acrobot.stages import StageReport, work_of
 from drake_acrobot.strategy import equidistribute, usable_workers
 from drake_acrobot.swingup import (
     PLAIN,
@@ -357,6 +357,19 @@ def test_a_mesh_move_that_fails_is_retried_half_as_far_then_the_rounds_end(monke
     saved = reports[-1].to_dict()  # as result.json's stages list it
     assert saved["within_tolerance"] is False and "samples" not in saved
     assert reports[0].to_dict()["within_tolerance"] is None  # a move's own report
+
+
+def test_work_counts_solver_calls_not_a_mesh_stages_own_summary():
+    def call(stage, solver, iterations, seconds, within=None):
+        return StageReport(stage, "x", 5, solver, "numpy", True, "scripted", 1.0, seconds,
+                           iterations, 3, within_tolerance=within)
+
+    reports = [call("seed", "ipopt", 30, 0.5), call("refine", "ipopt", 20, 0.25),
+               call("mesh", "ipopt", 40, 1.0), call("mesh", "ipopt", None, 1.0, within=True),
+               call("final", "snopt", None, 0.125)]
+    assert work_of(reports) == {"solver_calls": 4, "ipopt_iterations": 90,
+                                "solver_time_s": 1.875}
+    assert work_of([]) == {"solver_calls": 0, "ipopt_iterations": 0, "solver_time_s": 0.0}
 
 
 def test_default_plan_knots_satisfy_the_dynamics():
