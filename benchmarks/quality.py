@@ -4,7 +4,8 @@ For each problem, in one run:
 
 * the default plan (``plan_swingup`` with the default strategy): its effort, the exact
   integral of u^T u over its knots' first-order-hold input (what ``trajectory.csv`` gives),
-  its worst segment error, and its wall time;
+  its worst segment error, its wall time and its search's IPOPT iterations (``its``,
+  ``SwingUpResult.work``: the work, which the machine's load does not blur);
 * the deep reference: ``plan_swingup`` with ``DEEP`` (48 starts, every promising optimum
   ranked, up to four rounds of local search from four optima, 80 basin hops from the
   cheapest, up to six polished);
@@ -289,7 +290,8 @@ def main(argv=None) -> int:
                  "random": lambda n: n.startswith("random"),
                  "chains": lambda n: n.startswith("chain ")}
         rows = [r for r in rows if kinds[args.only](r[0])]
-    print(f"{'problem':<44} {'knots':>5} | {'T s':>5} {'effort':>8} {'worst':>7} {'wall s':>6} | "
+    print(f"{'problem':<44} {'knots':>5} | {'T s':>5} {'effort':>8} {'worst':>7} {'wall s':>6} "
+          f"{'its':>6} | "
           f"{'acc':>8} {'acc err':>7} | {'ref':>8} {'ref T':>5} {'acc err':>7} {'wall s':>6} | "
           f"{'known':>8} | {'ratio':>6} within")
     ratios, bests = [], {}
@@ -315,8 +317,10 @@ def main(argv=None) -> int:
         knots_ok = plan.knots_meet_tolerance is not False
         if np.isfinite(ratio):  # else neither plan re-solves accurately: no reference
             ratios.append((ratio, knots_ok))
+        its = plan.work["ipopt_iterations"]
         print(f"{name:<44} {plan.knots:>5} | {plan.duration_s:>5.2f} {plan.effort:>8.3f} "
-              f"{plan.knot_integration_error:>7.1e} {wall:>6.1f} | {ours:>8.3f} {ours_err:>7.1e} "
+              f"{plan.knot_integration_error:>7.1e} {wall:>6.1f} {its:>6} "
+              f"| {ours:>8.3f} {ours_err:>7.1e} "
               f"| {ref:>8.3f} {ref_T:>5.2f} {ref_err:>7.1e} {deep_wall:>6.1f} | "
               f"{known:>8.3f} | {ratio:>6.3f} {verdict(ratio, knots_ok)}", flush=True)
     if ratios:

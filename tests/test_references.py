@@ -114,13 +114,16 @@ def test_the_time_to_quality_tells_a_plan_that_does_not_re_solve_from_no_plan(
 
     def plan(problem, strategy):
         success, accurate = next(outcomes)
-        return argparse.Namespace(success=success, duration_s=4.0, accurate=accurate)
+        return argparse.Namespace(success=success, duration_s=4.0, accurate=accurate,
+                                  work={"solver_calls": 9, "ipopt_iterations": 321,
+                                        "solver_time_s": 2.5})
 
     monkeypatch.setattr(time_to_quality, "plan_swingup", plan)
     monkeypatch.setattr(time_to_quality, "accurate_cost", lambda problem, plan: plan.accurate)
     monkeypatch.setattr(time_to_quality, "peer_time", lambda *args: (12.5, 0, float("nan"), 0))
     assert time_to_quality.main(["--row", "random", "1", "--repeats", "4"]) == 0
     out = capsys.readouterr().out.splitlines()
+    assert out[0].endswith("; 321 IPOPT iterations in 9 solver calls, 2.5 s of them")
     assert ("no target known: package planned 3/4 (1 re-solve accurately; cheapest 50.000) "
             "in ") in out[-2]
     assert out[-1] == ("# casadi: planned from 0/24 starts (cheapest nan), 12.50 s in all; "
