@@ -303,7 +303,8 @@ def main(argv=None) -> int:
         deep = None if args.no_deep else plan_swingup(problem, strategy=DEEP)
         deep_wall = time.perf_counter() - begin
         if not (plan.success and (deep is None or deep.success)):
-            print(f"{name:<44} {problem.knots:>5} | default {plan.status[:40]} ({wall:.1f} s) "
+            print(f"{name:<44} {problem.knots:>5} | default {plan.status[:40]} ({wall:.1f} s, "
+                  f"{plan.work['ipopt_iterations']} its) "
                   f"/ deep {'not run' if deep is None else deep.status[:40]}", flush=True)
             continue
         ours, ours_err = accurate_cost(problem, plan)

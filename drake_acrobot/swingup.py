@@ -251,8 +251,9 @@ class SwingUpResult:
     or retiming that found it; ``chosen`` marks the plan's), so that a user sees the
     landscape; ``notes`` say what the plan's figures alone do not (e.g.
     a free duration that ended on one of its bounds, or how many rounds a time budget ran);
-    ``strategy`` is the strategy as run (:meth:`Strategy.describe`); :attr:`work` is what the
-    search cost.
+    ``strategy`` is the strategy as run (:meth:`Strategy.describe`); ``work`` what the search
+    cost (:func:`~drake_acrobot.stages.work_of` of ``stages``; for a goal search, every goal's
+    added up, as its ``solve_time_s`` is the whole search's).
     """
 
     problem: SwingUpProblem
@@ -281,6 +282,7 @@ class SwingUpResult:
     optima: tuple[dict, ...] = ()
     notes: tuple[str, ...] = ()
     strategy: str = ""
+    work: dict = field(default_factory=dict)
 
     @property
     def knots(self) -> int:
@@ -294,12 +296,6 @@ class SwingUpResult:
         if self.knot_tolerance is None or not self.success:
             return None
         return bool(self.knot_integration_error <= self.knot_tolerance)
-
-    @property
-    def work(self) -> dict:
-        """What the stages of this plan cost (for a goal search, those of the goal it takes):
-        :func:`~drake_acrobot.stages.work_of`."""
-        return work_of(self.stages)
 
     @property
     def effort(self) -> float:
@@ -425,7 +421,9 @@ def plan_cheapest_goal(
     best = plans[order[0]]
     costs = "; ".join(_goal_outcome(p) + (" (chosen)" if p is best else "") for p in plans)
     note = f"goal search over {len(plans)} goal(s) of elbow turns {tuple(turns)}: {costs}"
-    return replace(best, solve_time_s=time.perf_counter() - begin, notes=(*best.notes, note))
+    work = {key: sum(p.work[key] for p in plans) for key in best.work}
+    return replace(best, solve_time_s=time.perf_counter() - begin, notes=(*best.notes, note),
+                   work=work)
 
 
 def _goal_outcome(plan: SwingUpResult) -> str:
@@ -610,5 +608,5 @@ def _result(problem, name, seed_solver, answer: _Answer, wall, stages, knot_tole
         knot_integration_error=float(np.max(segments)),
         knot_integration_error_median=float(np.median(segments)),
         knot_tolerance=knot_tolerance, stages=tuple(stages), optima=tuple(optima),
-        notes=(*notes, *extra), strategy=strategy,
+        notes=(*notes, *extra), strategy=strategy, work=work_of(stages),
     )

@@ -79,6 +79,8 @@ class _Plan:
     knots_meet_tolerance: bool | None
     solve_time_s: float = 1.0
     notes: tuple = field(default=())
+    work: dict = field(default_factory=lambda: {"solver_calls": 2, "ipopt_iterations": 30,
+                                                "solver_time_s": 1.5})
 
 
 @pytest.mark.parametrize("outcomes, chosen", [
@@ -100,6 +102,7 @@ def test_the_cheapest_goal_is_chosen_from_scripted_plans(monkeypatch, outcomes, 
     plan = plan_cheapest_goal(SwingUpProblem(default_params(2)))
     assert asked == [(0,), (-1,), (1,)]
     assert plan.problem.goal_turns == (chosen,)
+    assert plan.work == {"solver_calls": 6, "ipopt_iterations": 90, "solver_time_s": 4.5}
     assert plan.notes[0] == "own note" and plan.notes[-1].startswith("goal search over 3 goal")
     assert plan.notes[-1].count("(chosen)") == 1
     assert f"{goal_label(plan.problem)}: " in plan.notes[-1].split("(chosen)")[0]
