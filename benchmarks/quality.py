@@ -302,9 +302,10 @@ def main(argv=None) -> int:
         begin = time.perf_counter()
         deep = None if args.no_deep else plan_swingup(problem, strategy=DEEP)
         deep_wall = time.perf_counter() - begin
+        its = plan.work["ipopt_iterations"]
         if not (plan.success and (deep is None or deep.success)):
             print(f"{name:<44} {problem.knots:>5} | default {plan.status[:40]} ({wall:.1f} s, "
-                  f"{plan.work['ipopt_iterations']} its) "
+                  f"{its} its) "
                   f"/ deep {'not run' if deep is None else deep.status[:40]}", flush=True)
             continue
         ours, ours_err = accurate_cost(problem, plan)
@@ -318,7 +319,6 @@ def main(argv=None) -> int:
         knots_ok = plan.knots_meet_tolerance is not False
         if np.isfinite(ratio):  # else neither plan re-solves accurately: no reference
             ratios.append((ratio, knots_ok))
-        its = plan.work["ipopt_iterations"]
         print(f"{name:<44} {plan.knots:>5} | {plan.duration_s:>5.2f} {plan.effort:>8.3f} "
               f"{plan.knot_integration_error:>7.1e} {wall:>6.1f} {its:>6} "
               f"| {ours:>8.3f} {ours_err:>7.1e} "
