@@ -64,6 +64,7 @@ def swingup_summary(plan, replay_reports: dict | None = None) -> dict:
         "knot_tolerance": plan.knot_tolerance,
         "knots_meet_tolerance": plan.knots_meet_tolerance,
         "notes": list(plan.notes),
+        "least_effort": None if plan.least_effort is None else plan.least_effort.to_dict(),
         "strategy": plan.strategy,
         "optima": list(plan.optima),
         "stages": [s.to_dict() for s in plan.stages],

@@ -257,6 +257,12 @@ class Strategy:
             input_scale`; measured, docs/benchmarks.md, stop 37: the DFKI acrobot's plan in
             about half the time, the same optimum; no other chain of the quality table is
             scaled). False: never.
+        least_effort_starts: where no start completes and the chain has effort limits, the
+            failed plan says the least factor on them at which a swing-up of its duration
+            was found, from this many starts (:func:`~drake_acrobot.least_effort.
+            least_effort`; measured, docs/benchmarks.md, stop 40: 4-14 s on 49 knots, 6
+            starts within 0.2 % of CasADi's best of 24 on the random acrobots no search
+            plans). 0: not computed.
     """
 
     seed_knots: int = 11
@@ -300,6 +306,7 @@ class Strategy:
     use_seed: bool = True
     quadratic_cost: bool = True
     scale_inputs: bool = True
+    least_effort_starts: int = 6
 
     def __post_init__(self) -> None:
         counts = {"seed_knots": 3, "seed_starts": 1, "refine_max_iterations": 1, "hop_batch": 1,
@@ -313,7 +320,8 @@ class Strategy:
             if isinstance(value, bool) or not isinstance(value, int) or value < least:
                 raise ProblemError(f"Strategy.{name} must be an integer >= {least}, "
                                    f"got {value!r}")
-        for name in ("retry_starts", "local_rounds", "local_optima", "hops", "direct_starts"):
+        for name in ("retry_starts", "local_rounds", "local_optima", "hops", "direct_starts",
+                     "least_effort_starts"):
             value = getattr(self, name)
             if name == "local_optima" and value is None:
                 continue

@@ -28,6 +28,7 @@ from pydrake.trajectories import PiecewisePolynomial
 from .accuracy import dynamics_residuals, effort_integral, knot_integration_errors
 from .dircol import solve_on_plant
 from .errors import ProblemError
+from .least_effort import LeastEffort, least_effort
 from .params import AcrobotParams, hanging_state, upright_state
 from .solvers import available_solvers, resolve_solver
 from .stages import StageReport, Start, work_of
@@ -253,7 +254,9 @@ class SwingUpResult:
     a free duration that ended on one of its bounds, or how many rounds a time budget ran);
     ``strategy`` is the strategy as run (:meth:`Strategy.describe`); ``work`` what the search
     cost (:func:`~drake_acrobot.stages.work_of` of ``stages``; for a goal search, every goal's
-    added up, as its ``solve_time_s`` is the whole search's).
+    added up, as its ``solve_time_s`` is the whole search's). ``least_effort``: where no start
+    completed on a chain with effort limits, the least factor on them found for a swing-up
+    (:class:`~drake_acrobot.least_effort.LeastEffort`; None otherwise), which ``status`` states.
     """
 
     problem: SwingUpProblem
@@ -283,6 +286,7 @@ class SwingUpResult:
     notes: tuple[str, ...] = ()
     strategy: str = ""
     work: dict = field(default_factory=dict)
+    least_effort: LeastEffort | None = None
 
     @property
     def knots(self) -> int:
@@ -354,14 +358,34 @@ def plan_swingup(
             found = search(problem, strategy, refiner, pool, progress)
             problem, answer, stages, optima, notes = _polish(problem, strategy, name, refiner,
                                                              found, progress)
+        least = None
+        if not answer.success and not optima:
+            answer, stages, least = _least_effort(problem, strategy, seed_solver, answer,
+                                                   stages, progress)
         tolerance = strategy.mesh_tolerance
         notes += () if strategy.budget_s is None else (
             f"the time budget of {strategy.budget_s:g} s ran {found.budget_rounds} round(s) of "
             f"new starts and hops: on another machine or under another load, another number "
             f"of rounds may fit and the plan may differ",)
     wall = time.perf_counter() - start
-    return _result(problem, name, seed_solver, answer, wall, stages, tolerance, optima,
-                   notes=notes, strategy=described)
+    return replace(_result(problem, name, seed_solver, answer, wall, stages, tolerance, optima,
+                           notes=notes, strategy=described), least_effort=least)
+
+
+def _least_effort(problem, strategy, solver, answer, stages, progress):
+    """A failed search's answer with the least effort limits found (``Strategy.
+    least_effort_starts``) in its status: (answer, stages with its solver calls, LeastEffort or
+    None)."""
+    if not (problem.params.limited and strategy.least_effort_starts):
+        return answer, stages, None
+    least = least_effort(problem, starts=strategy.least_effort_starts, seed=strategy.seed,
+                         solver=solver, tolerance=strategy.seed_tolerance, progress=progress)
+    if least is None:
+        said = (f"; no swing-up was found with any effort limits either (least-effort "
+                f"solves from {strategy.least_effort_starts} starts)")
+        return replace(answer, status=answer.status + said), stages, None
+    return (replace(answer, status=f"{answer.status}; {least.describe(problem)}"),
+            (*stages, *least.reports), least)
 
 
 def goal_choices(problem: SwingUpProblem,

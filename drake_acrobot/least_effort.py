@@ -1,0 +1,155 @@
+"""How far a chain's effort limits are from a swing-up: the least scale of them found.
+
+Where no start of the swing-up search reaches the problem's grid, the problem may have no
+swing-up of its duration within its effort limits. A failed search alone cannot tell a
+user what to change. This module solves a related problem that is easy to solve from any
+start: a swing-up of the same duration on the same knots, every limited input within
+``s`` times its limit (``s`` a decision variable), trading the effort against ``s``
+(the peak's weight raised once, so that the second solve pushes the peak down). The least
+``s`` found over a few starts is the factor on the limits at which a swing-up is known to
+exist: above 1 it says how much stronger the actuators (or how much looser the limits) must
+be, at most 1 that the limits allow a swing-up the search missed.
+
+It is an upper bound on the least factor (each start finds a local optimum), on the
+problem's uniform knots (its figure, like the search's, is the transcription's). Measured
+(docs/benchmarks.md, stop 40): on the random acrobots no search plans (15, 1, 16 of the
+quality table), CasADi's exact-Hessian solves of the pure least-peak problem from 24 random
+starts found 1.23, 1.46 and 1.89 times their limits at best.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .accuracy import knot_integration_errors
+from .errors import ProblemError
+from .solvers import solve_program
+from .stages import StageReport, Start
+from .transcription import HermiteSimpson, hermite_trajectories
+
+PEAK_WEIGHTS = (0.5, 5.0, 50.0)
+"""The peak's weight in each start's solves, per unit of ``s`` and in units of the effort of
+holding every limited input at its limit for the whole duration (``sum L_i^2 T``): the first
+solve from the start's guess, each next warm-started from the last. Measured
+(docs/benchmarks.md, stop 40): the peak alone as the objective is degenerate (every input
+below the peak is free) and Drake's quasi-Newton IPOPT ran into its cap from half the starts;
+with the effort beside it every solve converged; the third weight brought random acrobot 1
+from 1.54 to 1.47 times its limits (CasADi's best 1.46)."""
+
+
+@dataclass(frozen=True)
+class LeastEffort:
+    """The least factor on the effort limits found: ``scale`` (the plan's largest |u_i| over
+    its limit L_i, over knots and limited inputs), ``peaks`` (the plan's largest |u_i|, N*m,
+    per input), the start that found it, its knots (``samples``: t (K,), x (K, nx), u (K,
+    nu)), its worst segment error when each is integrated alone (rad, rad/s), and every
+    solver call's report (``stage`` "least-effort")."""
+
+    scale: float
+    peaks: tuple[float, ...]
+    start: str
+    samples: tuple = field(default=(), repr=False)
+    worst_segment_error: float = float("nan")
+    reports: tuple[StageReport, ...] = field(default=(), repr=False)
+
+    def to_dict(self) -> dict:
+        """Plain-JSON form (without the knots and reports)."""
+        return {"scale": self.scale, "peaks_Nm": list(self.peaks), "start": self.start,
+                "worst_segment_error": self.worst_segment_error}
+
+    def describe(self, problem) -> str:
+        """One sentence for a failed plan's status."""
+        limits = problem.params.effort_limits
+        peaks = ", ".join(f"|u{i + 1}| <= {p:.3g} N*m" for i, p in enumerate(self.peaks)
+                          if np.isfinite(limits[i]))
+        side = "above" if self.scale > 1 else "within"
+        return (f"the least effort limits found for a swing-up of {_span(problem)} on "
+                f"{problem.knots} uniform knots are {self.scale:.3g} times the chain's "
+                f"({peaks}, {self.start}, worst segment error {self.worst_segment_error:.2g}; "
+                f"{side} them)")
+
+
+def _span(problem) -> str:
+    if problem.duration is not None:
+        return f"{problem.duration:g} s"
+    return f"{problem.min_duration:g}-{problem.max_duration:g} s"
+
+
+def least_effort_program(problem, knots: int, weight: float):
+    """The least-effort-limits program: (the transcription, ``s``). The problem's
+    transcription without its effort bounds, plus ``-s L_i <= u_i <= s L_i`` at every knot
+    for every limited input and the cost ``weight (sum L_i^2) T s`` beside the effort (T: the
+    fixed duration, or the longest of a free one)."""
+    params = problem.params
+    if not params.limited:
+        raise ProblemError("the least effort limits need a chain with effort limits")
+    from .strategy import with_effort_scale  # the strategy's module imports the planner's
+
+    program = HermiteSimpson(with_effort_scale(problem, None), knots)
+    prog = program.prog
+    s = prog.NewContinuousVariables(1, "s")
+    prog.AddBoundingBoxConstraint(0.0, np.inf, s)
+    limits = params.effort_limits
+    eye = np.eye(knots)
+    for i in np.flatnonzero(np.isfinite(limits)):
+        column = np.full((knots, 1), -limits[i])
+        A = np.block([[eye, column], [-eye, column]])
+        prog.AddLinearConstraint(A, np.full(2 * knots, -np.inf), np.zeros(2 * knots),
+                                 np.concatenate([program.U[:, i], s]))
+    duration = problem.duration if problem.duration is not None else problem.max_duration
+    held = float(np.sum(limits[np.isfinite(limits)] ** 2)) * duration
+    prog.AddLinearCost([weight * held], 0.0, s)
+    return program, s
+
+
+def _scale(params, u: np.ndarray) -> tuple[float, tuple[float, ...]]:
+    limits = params.effort_limits
+    peaks = np.max(np.abs(u), axis=0)
+    limited = np.isfinite(limits)
+    return float(np.max(peaks[limited] / limits[limited])), tuple(float(p) for p in peaks)
+
+
+def least_effort(problem, *, starts: int = 6, seed: int = 0, solver: str = "ipopt",
+                 max_iterations: int = 500, tolerance: float = 1e-6,
+                 progress=None) -> LeastEffort | None:
+    """The least factor on ``problem``'s effort limits at which a swing-up of its duration
+    on its knots was found, from ``starts`` of the search's starts (the straight line and
+    its perturbations of ``seed``, :func:`~drake_acrobot.strategy.initial_guess`), each
+    solved with the weights of :data:`PEAK_WEIGHTS` in turn; None if no solve converged.
+    ``progress`` (optional) receives one line per solver call."""
+    from .strategy import initial_guess
+
+    knots, params = problem.knots, problem.params
+    reports: list[StageReport] = []
+    best = None
+    for j in range(starts):
+        label = Start(j).label
+        guess = (initial_guess(problem, Start(j), knots, seed), None)
+        for k, weight in enumerate(PEAK_WEIGHTS):
+            program, s = least_effort_program(problem, knots, weight)
+            program.set_initial_trajectory(*guess)
+            program.prog.SetInitialGuess(s, [1.0])
+            begin = time.perf_counter()
+            out = solve_program(program.prog, solver, max_iterations=max_iterations,
+                                tolerance=tolerance, warm_start=k > 0)
+            samples = program.samples(out.result)
+            report = StageReport.of("least-effort", label, knots, solver, "numpy", out,
+                                    time.perf_counter() - begin, samples=samples)
+            reports.append(report)
+            if progress is not None:
+                progress(report.describe())
+            if not report.success:
+                break
+            scale, peaks = _scale(params, samples[2])
+            if best is None or scale < best[0]:
+                best = (scale, peaks, label, samples)
+            guess = hermite_trajectories(params, *samples)
+    if best is None:
+        return None
+    scale, peaks, label, samples = best
+    worst = float(np.max(knot_integration_errors(params, *samples)))
+    return LeastEffort(scale, peaks, label, samples, worst, tuple(reports))
+

@@ -1,0 +1,107 @@
+"""The least effort limits found for a swing-up: what a failed plan tells its user."""
+
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+import drake_acrobot.swingup as su
+from drake_acrobot.errors import ProblemError
+from drake_acrobot.least_effort import LeastEffort, least_effort, least_effort_program
+from drake_acrobot.params import AcrobotParams, default_params
+from drake_acrobot.stages import StageReport
+from drake_acrobot.strategy import Strategy
+from drake_acrobot.swingup import SwingUpProblem, plan_swingup
+
+
+def _check_plan(problem, least: LeastEffort) -> None:
+    """What a LeastEffort guarantees on any machine: its knots are a swing-up of the
+    problem's duration on its grid (boundary states, the collocation defects within the
+    tolerance solved to) and every limited input within ``scale`` times its limit, the
+    scale being the plan's own peak over the limit."""
+    t, x, u = least.samples
+    assert t[-1] == pytest.approx(problem.duration)
+    assert np.allclose(x[0], problem.x_start, atol=1e-9)
+    assert np.allclose(x[-1], problem.x_goal, atol=1e-9)
+    program, _ = least_effort_program(problem, problem.knots, 1.0)
+    z = np.concatenate([x.ravel(), u.ravel()])
+    assert np.max(np.abs(program.defects(z))) <= 1e-5
+    limits = problem.params.effort_limits
+    assert least.scale == pytest.approx(np.max(np.abs(u)) / limits[0], rel=1e-12)
+    assert least.peaks[0] == pytest.approx(least.scale * limits[0], rel=1e-12)
+    assert least.reports and {r.stage for r in least.reports} == {"least-effort"}
+
+
+def test_a_limit_far_below_any_swing_up_is_reported_above_one():
+    # Swinging the note's chain up in 4 s needs several N*m (CasADi's best of 24 starts of
+    # the pure least-peak problem: 4.87 N*m on 49 knots); at 0.5 N*m no plan can be within.
+    weak = AcrobotParams(masses=(1.0, 1.0), lengths=(1.0, 1.0), torque_limit=0.5)
+    problem = SwingUpProblem(weak, knots=21)
+    least = least_effort(problem, starts=2)
+    assert least is not None
+    _check_plan(problem, least)
+    assert least.scale > 1.0
+    assert "above them" in least.describe(problem)
+    assert f"{least.peaks[0]:.3g} N*m" in least.describe(problem)
+
+
+def test_the_least_found_is_the_cheapest_peak_of_every_converged_solve():
+    problem = SwingUpProblem(default_params(2), knots=21)
+    least = least_effort(problem, starts=2)
+    assert least is not None
+    _check_plan(problem, least)
+    limit = problem.params.effort_limits[0]
+    found = [np.max(np.abs(r.samples[2])) / limit for r in least.reports if r.success]
+    assert least.scale == pytest.approx(min(found), rel=1e-12)
+    assert least.to_dict()["scale"] == least.scale
+
+
+def test_a_chain_without_effort_limits_has_no_least_effort_limits():
+    with pytest.raises(ProblemError, match="effort limits"):
+        least_effort(SwingUpProblem(AcrobotParams(), knots=11), starts=1)
+
+
+def _failing_search(problem):
+    """A search whose only start ends short of the grid (scripted)."""
+    t = np.linspace(0.0, problem.duration, 11)
+    x = np.zeros((11, problem.params.n_states))
+    u = np.zeros((11, problem.params.n_inputs))
+    report = StageReport("seed", "start 1", 11, "ipopt", "numpy", False, "kIterationLimit",
+                         float("nan"), 0.1, 30, 40, samples=(t, x, u))
+    return SimpleNamespace(reports=(report,), candidates=(), budget_rounds=0)
+
+
+@pytest.mark.parametrize("scripted", ["found", "none", "off"])
+def test_a_failed_plan_states_the_least_effort_limits(monkeypatch, scripted):
+    problem = SwingUpProblem(default_params(2), knots=11)
+    call = StageReport("least-effort", "start 1", 11, "ipopt", "numpy", True, "scripted",
+                       1.0, 0.5, 25, 30)
+    found = LeastEffort(1.5, (15.0,), "start 1", reports=(call,))
+    asked = []
+
+    def fake_least(problem, **kwargs):
+        asked.append(kwargs)
+        return found if scripted == "found" else None
+
+    monkeypatch.setattr(su, "search", lambda problem, *args: _failing_search(problem))
+    monkeypatch.setattr(su, "least_effort", fake_least)
+    strategy = Strategy(workers=1, least_effort_starts=0 if scripted == "off" else 4)
+    plan = plan_swingup(problem, solver="snopt", strategy=strategy)
+    assert not plan.success and plan.status.startswith("no start reached 11 knots")
+    if scripted == "off":
+        assert asked == [] and plan.least_effort is None
+        assert "least effort" not in plan.status
+    elif scripted == "none":
+        assert asked[0]["starts"] == 4 and plan.least_effort is None
+        assert plan.status.endswith("no swing-up was found with any effort limits either "
+                                    "(least-effort solves from 4 starts)")
+    else:
+        assert plan.least_effort is found
+        assert plan.status.endswith(found.describe(problem))
+        assert "1.5 times the chain's (|u1| <= 15 N*m, start 1" in plan.status
+        assert plan.stages[-1] is call and plan.work["ipopt_iterations"] == 30 + 25
+
+
+def test_strategy_refuses_a_negative_number_of_least_effort_starts():
+    with pytest.raises(ProblemError, match="least_effort_starts"):
+        Strategy(least_effort_starts=-1)
