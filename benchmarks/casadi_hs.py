@@ -214,3 +214,43 @@ def solve_swingup_casadi(params, *, knots=41, duration=4.0, torque_limit=10.0,
                        built - begin, solve_s, z[: 2 * n * K].reshape(2 * n, K, order="F"),
                        z[2 * n * K:(2 * n + nu) * K].reshape(nu, K, order="F"),
                        float(z[-1]) if free is not None else float(duration))
+
+
+def solve_least_peak_casadi(params, *, knots, duration, guess_x, print_level=0,
+                            max_iterations=1500) -> tuple[bool, float, int, float]:
+    """The pure least-peak problem (reference for :mod:`drake_acrobot.least_effort`): a
+    swing-up of ``duration`` s on ``knots`` knots, every limited input within ``s`` times its
+    limit, ``s`` the objective, from ``guess_x`` (zero inputs), exact Hessian. Returns
+    (success, s, IPOPT iterations, build + solve s)."""
+    begin = time.perf_counter()
+    n, nu, K = params.n_links, params.n_inputs, knots
+    f = closed_form_dynamics(params)
+    h = duration / (K - 1)
+    X, U, s = ca.SX.sym("X", 2 * n, K), ca.SX.sym("U", nu, K), ca.SX.sym("s")
+    F = f.map(K)(X, U)
+    Xc = (X[:, :-1] + X[:, 1:]) / 2 + h / 8 * (F[:, :-1] - F[:, 1:])
+    Xdc = 1.5 / h * (X[:, 1:] - X[:, :-1]) - (F[:, :-1] + F[:, 1:]) / 4
+    defects = ca.vec(Xdc - f.map(K - 1)(Xc, (U[:, :-1] + U[:, 1:]) / 2))
+    limits = effort_bounds(params.torque_limit, nu)
+    limited = [i for i in range(nu) if np.isfinite(limits[i])]
+    peaks = [ca.vec(U[i, :]) / limits[i] for i in limited]
+    g = ca.vertcat(defects, *[p - s for p in peaks], *[p + s for p in peaks])
+    z = ca.vertcat(ca.vec(X), ca.vec(U), s)
+    solver = ca.nlpsol("least_peak", "ipopt", {"x": z, "f": s, "g": g},
+                       {"print_time": False, "ipopt": {"print_level": print_level,
+                                                       "max_iter": max_iterations}})
+    lx, ux = np.full((2 * n, K), -np.inf), np.full((2 * n, K), np.inf)
+    lx[:, 0] = ux[:, 0] = 0.0
+    goal = np.zeros(2 * n)
+    goal[0] = np.pi
+    lx[:, -1] = ux[:, -1] = goal
+    side = len(limited) * K
+    lbg = np.concatenate([np.zeros(defects.numel()), np.full(side, -np.inf), np.zeros(side)])
+    ubg = np.concatenate([np.zeros(defects.numel()), np.zeros(side), np.full(side, np.inf)])
+    free = np.full(nu * K, np.inf)
+    sol = solver(x0=np.concatenate([guess_x.ravel(order="F"), np.zeros(nu * K), [1.0]]),
+                 lbx=np.concatenate([lx.ravel(order="F"), -free, [0.0]]),
+                 ubx=np.concatenate([ux.ravel(order="F"), free, [np.inf]]), lbg=lbg, ubg=ubg)
+    stats = solver.stats()
+    return (bool(stats["success"]), float(sol["f"]), int(stats["iter_count"]),
+            time.perf_counter() - begin)

@@ -304,8 +304,10 @@ def main(argv=None) -> int:
         deep_wall = time.perf_counter() - begin
         its = plan.work["ipopt_iterations"]
         if not (plan.success and (deep is None or deep.success)):
+            least = ("" if plan.least_effort is None else
+                     f", least effort limits x{plan.least_effort.scale:.3f}")
             print(f"{name:<44} {problem.knots:>5} | default {plan.status[:40]} ({wall:.1f} s, "
-                  f"{its} its) "
+                  f"{its} its{least}) "
                   f"/ deep {'not run' if deep is None else deep.status[:40]}", flush=True)
             continue
         ours, ours_err = accurate_cost(problem, plan)

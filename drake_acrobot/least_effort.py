@@ -12,9 +12,10 @@ be, at most 1 that the limits allow a swing-up the search missed.
 
 It is an upper bound on the least factor (each start finds a local optimum), on the
 problem's uniform knots (its figure, like the search's, is the transcription's). Measured
-(docs/benchmarks.md, stop 40): on the random acrobots no search plans (15, 1, 16 of the
-quality table), CasADi's exact-Hessian solves of the pure least-peak problem from 24 random
-starts found 1.23, 1.46 and 1.89 times their limits at best.
+(``benchmarks/least_effort.py``, docs/benchmarks.md, stop 40): on the random acrobots no
+search plans (1, 15, 16 of the quality table) 1.467, 1.227 and 1.886 times their limits in
+8-13 s, where CasADi's exact-Hessian solves of the pure least-peak problem from 24 random
+starts found 1.465, 1.227 and 1.749 at best.
 """
 
 from __future__ import annotations
@@ -61,15 +62,16 @@ class LeastEffort:
                 "worst_segment_error": self.worst_segment_error}
 
     def describe(self, problem) -> str:
-        """One sentence for a failed plan's status."""
+        """One sentence for a failed plan's status: what was found, a bound and not a proof
+        (each start ends in a local optimum)."""
         limits = problem.params.effort_limits
         peaks = ", ".join(f"|u{i + 1}| <= {p:.3g} N*m" for i, p in enumerate(self.peaks)
                           if np.isfinite(limits[i]))
         side = "above" if self.scale > 1 else "within"
-        return (f"the least effort limits found for a swing-up of {_span(problem)} on "
-                f"{problem.knots} uniform knots are {self.scale:.3g} times the chain's "
-                f"({peaks}, {self.start}, worst segment error {self.worst_segment_error:.2g}; "
-                f"{side} them)")
+        return (f"the least effort limits at which a swing-up of {_span(problem)} on "
+                f"{problem.knots} uniform knots was found are {self.scale:.3g} times the "
+                f"chain's, {side} them ({peaks}; {self.start}, worst segment error "
+                f"{self.worst_segment_error:.2g}; a bound from local solves, not a proof)")
 
 
 def _span(problem) -> str:

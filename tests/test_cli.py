@@ -149,7 +149,7 @@ def test_swingup_failure_writes_only_the_result(capsys, tmp_path):
     assert result["success"] is False and result["status"] != "kSolutionFound"
     # It says how far off the limit is: 0.05 N*m is far below what any swing-up needs.
     assert result["least_effort"]["scale"] > 1.0
-    assert "least effort limits found" in err and "above them" in err
+    assert "least effort limits at which a swing-up" in err and "above them" in err
 
 
 @pytest.mark.parametrize(

@@ -41,7 +41,7 @@ def test_a_limit_far_below_any_swing_up_is_reported_above_one():
     assert least is not None
     _check_plan(problem, least)
     assert least.scale > 1.0
-    assert "above them" in least.describe(problem)
+    assert "times the chain's, above them" in least.describe(problem)
     assert f"{least.peaks[0]:.3g} N*m" in least.describe(problem)
 
 
@@ -98,7 +98,7 @@ def test_a_failed_plan_states_the_least_effort_limits(monkeypatch, scripted):
     else:
         assert plan.least_effort is found
         assert plan.status.endswith(found.describe(problem))
-        assert "1.5 times the chain's (|u1| <= 15 N*m, start 1" in plan.status
+        assert "1.5 times the chain's, above them (|u1| <= 15 N*m; start 1" in plan.status
         assert plan.stages[-1] is call and plan.work["ipopt_iterations"] == 30 + 25
 
 
