@@ -11,11 +11,13 @@ exist: above 1 it says how much stronger the actuators (or how much looser the l
 be, at most 1 that the limits allow a swing-up the search missed.
 
 It is an upper bound on the least factor (each start finds a local optimum), on the
-problem's uniform knots (its figure, like the search's, is the transcription's). Measured
-(``benchmarks/least_effort.py``, docs/benchmarks.md, stop 40): on the random acrobots no
-search plans (1, 15, 16 of the quality table) 1.467, 1.227 and 1.886 times their limits in
-8-13 s, where CasADi's exact-Hessian solves of the pure least-peak problem from 24 random
-starts found 1.465, 1.227 and 1.749 at best.
+problem's uniform knots (its figure, like the search's, is the transcription's), and not a
+proof that no swing-up exists within the limits. Measured (``benchmarks/least_effort.py``,
+docs/benchmarks.md, stop 40), against CasADi's exact-Hessian solves of the pure least-peak
+problem from 24 random starts: on the random acrobots no search plans (1, 15, 16 of the
+quality table) 1.466, 1.237 and 1.868 times their limits in 13-15 s, CasADi's best 1.465,
+1.227 and 1.749; on random acrobot 5, whose search plans within its limits on knots that
+miss the dynamics by 6.3 rad, 1.58 (CasADi's 1.11).
 """
 
 from __future__ import annotations
@@ -26,19 +28,21 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .accuracy import knot_integration_errors
+from .dynamics import chain_terms
 from .errors import ProblemError
 from .solvers import solve_program
 from .stages import StageReport, Start
 from .transcription import HermiteSimpson, hermite_trajectories
 
-PEAK_WEIGHTS = (0.5, 5.0, 50.0)
-"""The peak's weight in each start's solves, per unit of ``s`` and in units of the effort of
-holding every limited input at its limit for the whole duration (``sum L_i^2 T``): the first
-solve from the start's guess, each next warm-started from the last. Measured
+PEAK_WEIGHTS = (0.1, 1.0, 10.0)
+"""The peak's weight in each start's solves, per N*m of peak and in units of ``tau_g T``
+(``tau_g``: the gravity torque about the first joint of the chain held straight out
+horizontally, N*m; T the duration, s), so that the trade does not depend on the limits' size:
+the first solve from the start's guess, each next warm-started from the last. Measured
 (docs/benchmarks.md, stop 40): the peak alone as the objective is degenerate (every input
 below the peak is free) and Drake's quasi-Newton IPOPT ran into its cap from half the starts;
-with the effort beside it every solve converged; the third weight brought random acrobot 1
-from 1.54 to 1.47 times its limits (CasADi's best 1.46)."""
+with the effort beside it every solve converged; in these units the note's chain's least
+found is 4.833 N*m at limits of 4.8 and of 10 N*m alike."""
 
 
 @dataclass(frozen=True)
@@ -83,8 +87,9 @@ def _span(problem) -> str:
 def least_effort_program(problem, knots: int, weight: float):
     """The least-effort-limits program: (the transcription, ``s``). The problem's
     transcription without its effort bounds, plus ``-s L_i <= u_i <= s L_i`` at every knot
-    for every limited input and the cost ``weight (sum L_i^2) T s`` beside the effort (T: the
-    fixed duration, or the longest of a free one)."""
+    for every limited input and the cost ``weight tau_g T L s`` beside the effort (``tau_g``:
+    :func:`gravity_torque`; T: the fixed duration, or the longest of a free one; L the RMS of
+    the limits, so that ``s L`` is a peak in N*m)."""
     params = problem.params
     if not params.limited:
         raise ProblemError("the least effort limits need a chain with effort limits")
@@ -102,9 +107,16 @@ def least_effort_program(problem, knots: int, weight: float):
         prog.AddLinearConstraint(A, np.full(2 * knots, -np.inf), np.zeros(2 * knots),
                                  np.concatenate([program.U[:, i], s]))
     duration = problem.duration if problem.duration is not None else problem.max_duration
-    held = float(np.sum(limits[np.isfinite(limits)] ** 2)) * duration
-    prog.AddLinearCost([weight * held], 0.0, s)
+    unit = float(np.sqrt(np.mean(limits[np.isfinite(limits)] ** 2)))  # N*m of peak per s
+    prog.AddLinearCost([weight * gravity_torque(params) * duration * unit], 0.0, s)
     return program, s
+
+
+def gravity_torque(params) -> float:
+    """The gravity torque about the first joint of the chain held straight out horizontally,
+    N*m (``g sum h_a``, the first moments of :func:`~drake_acrobot.dynamics.chain_terms`)."""
+    _, h = chain_terms(params.masses, params.lengths, params.com, params.inertias)
+    return float(params.gravity * np.sum(h))
 
 
 def _scale(params, u: np.ndarray) -> tuple[float, tuple[float, ...]]:

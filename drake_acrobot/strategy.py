@@ -260,9 +260,10 @@ class Strategy:
         least_effort_starts: where no start completes and the chain has effort limits, the
             failed plan says the least factor on them at which a swing-up of its duration
             was found, from this many starts (:func:`~drake_acrobot.least_effort.
-            least_effort`; measured, docs/benchmarks.md, stop 40: 8-13 s on the random
-            acrobots no search plans, 1.467, 1.227 and 1.886 times their limits against
-            1.465, 1.227 and 1.749 from CasADi's 24 least-peak starts). 0: not computed.
+            least_effort`; measured, docs/benchmarks.md, stop 40: 13-15 s on the random
+            acrobots no search plans, 1.466, 1.237 and 1.868 times their limits against
+            1.465, 1.227 and 1.749 from CasADi's 24 least-peak starts); where that is within
+            the limits, the plan goes on from that swing-up. 0: not computed.
     """
 
     seed_knots: int = 11

@@ -31,11 +31,13 @@ from .errors import ProblemError
 from .least_effort import LeastEffort, least_effort
 from .params import AcrobotParams, hanging_state, upright_state
 from .solvers import available_solvers, resolve_solver
-from .stages import StageReport, Start, work_of
+from .stages import Refine, StageReport, Start, work_of
 from .strategy import (  # noqa: F401 - re-exported for the swing-up's users
     DEFAULT_STRATEGY,
     PLAIN,
     QUICK,
+    Candidate,
+    SearchResult,
     Strategy,
     distinct,
     initial_guess,
@@ -331,6 +333,7 @@ def plan_swingup(
     """
     name = resolve_solver(solver)
     start = time.perf_counter()
+    least = None  # the least effort limits found, where no start completes
     if not strategy.use_seed:
         guess = initial_guess(problem, Start(0), problem.knots)
         solution = solve_on_plant(problem, name, guess, None, stage="plain", warm_start=False,
@@ -358,10 +361,12 @@ def plan_swingup(
             found = search(problem, strategy, refiner, pool, progress)
             problem, answer, stages, optima, notes = _polish(problem, strategy, name, refiner,
                                                              found, progress)
-        least = None
         if not answer.success and not optima:
             answer, stages, least = _least_effort(problem, strategy, seed_solver, answer,
                                                    stages, progress)
+            if least is not None and least.scale <= 1.0:
+                problem, answer, stages, optima, notes = _from_least_effort(
+                    problem, strategy, name, refiner, least, answer, stages, progress)
         tolerance = strategy.mesh_tolerance
         notes += () if strategy.budget_s is None else (
             f"the time budget of {strategy.budget_s:g} s ran {found.budget_rounds} round(s) of "
@@ -386,6 +391,30 @@ def _least_effort(problem, strategy, solver, answer, stages, progress):
         return replace(answer, status=answer.status + said), stages, None
     return (replace(answer, status=f"{answer.status}; {least.describe(problem)}"),
             (*stages, *least.reports), least)
+
+
+def _from_least_effort(problem, strategy, name, refiner, least, failed, stages, progress):
+    """Where a swing-up within the effort limits was found by :func:`_least_effort`: it,
+    re-solved for least effort at the limits on the problem's grid and ranked, is the one
+    optimum :func:`_polish` gets. Returns what ``_polish`` does (the ``failed`` answer where
+    the re-solve fails)."""
+    label = f"least effort limits x{least.scale:.3g}, {least.start}"
+    path = (Refine(problem.knots), *strategy.rank_path())
+    result = run_path(problem, (least.samples, None, label), path, strategy, refiner)
+    if progress is not None:
+        for report in result:
+            progress(report.describe())
+    reports = (*stages, *result)
+    if not (result[-1].success and result[-1].knots == problem.knots):
+        status = (f"{failed.status}; re-solving that swing-up for least effort at the limits "
+                  f"failed: {result[-1].describe()}")
+        return problem, replace(failed, status=status), reports, (), ()
+    found = SearchResult(reports, (Candidate(label, 0, result),))
+    problem, answer, reports, optima, notes = _polish(problem, strategy, name, refiner, found,
+                                                      progress)
+    said = (f"no start of the search completed; the plan is re-solved from a swing-up found "
+            f"within {least.scale:.3g} times the effort limits (Strategy.least_effort_starts)")
+    return problem, answer, reports, optima, (said, *notes)
 
 
 def goal_choices(problem: SwingUpProblem,

@@ -105,3 +105,40 @@ def test_a_failed_plan_states_the_least_effort_limits(monkeypatch, scripted):
 def test_strategy_refuses_a_negative_number_of_least_effort_starts():
     with pytest.raises(ProblemError, match="least_effort_starts"):
         Strategy(least_effort_starts=-1)
+
+
+def test_a_swing_up_within_the_limits_is_planned_where_the_search_found_none(monkeypatch):
+    # The search fails (scripted); the least effort limits found on the note's chain at
+    # 50 N*m are within them (its least-effort solves peak at 5-11 N*m), so the plan goes on
+    # from that swing-up: re-solved for least effort at the limits, ranked, polished, solved
+    # on the plant.
+    strong = AcrobotParams(masses=(1.0, 1.0), lengths=(1.0, 1.0), torque_limit=50.0)
+    problem = SwingUpProblem(strong, knots=21)
+    monkeypatch.setattr(su, "search", lambda problem, *args: _failing_search(problem))
+    plan = plan_swingup(problem, solver="snopt", strategy=Strategy(workers=1,
+                                                                   least_effort_starts=2))
+    assert plan.least_effort is not None and plan.least_effort.scale <= 1.0
+    assert plan.success, plan.status
+    assert plan.notes[0].startswith("no start of the search completed; the plan is re-solved "
+                                    "from a swing-up found within")
+    assert plan.boundary_error < 1e-6 and plan.torque_violation == 0.0
+    assert plan.stages[-1].stage == "final" and plan.stages[-1].model == "plant"
+    assert [o["chosen"] for o in plan.optima] == [True]
+    assert plan.optima[0]["found_by"].startswith("least effort limits x")
+
+
+def test_a_failed_re_solve_from_the_least_effort_limits_says_so(monkeypatch):
+    problem = SwingUpProblem(default_params(2), knots=11)
+    within = LeastEffort(0.5, (5.0,), "start 1", samples=_failing_search(problem).reports[0]
+                         .samples)
+    refused = StageReport("refine", "x", 11, "ipopt", "numpy", False, "kIterationLimit",
+                          float("nan"), 0.1, 100, 120)
+    monkeypatch.setattr(su, "search", lambda problem, *args: _failing_search(problem))
+    monkeypatch.setattr(su, "least_effort", lambda problem, **kwargs: within)
+    monkeypatch.setattr(su, "run_path", lambda *args, **kwargs: (refused,))
+    plan = plan_swingup(problem, solver="snopt", strategy=Strategy(workers=1))
+    assert not plan.success and plan.least_effort is within
+    assert "0.5 times the chain's, within them" in plan.status
+    assert plan.status.endswith("re-solving that swing-up for least effort at the limits "
+                                "failed: " + refused.describe())
+    assert plan.stages[-1] is refused
