@@ -30,7 +30,7 @@ from drake_acrobot.transcription import input_scale
 PROBLEM = SwingUpProblem(default_params(2), knots=41, duration=4.0)
 SCRIPTED = dict(mesh_tolerance=None, workers=1, windings=(0,),  # the flow alone, plain labels
                 s_windings=(), duration_continuation=None, continuations=((None, 1.0),),
-                pumping_starts=False)
+                pumping_starts=False, least_effort_starts=0)  # its solves are not scripted
 
 
 class Script:
