@@ -5,7 +5,8 @@ swing-up of its duration within its effort limits. A failed search alone cannot 
 user what to change. This module solves a related problem that is easy to solve from any
 start: a swing-up of the same duration on the same knots, every limited input within
 ``s`` times its limit (``s`` a decision variable), trading the effort against ``s``
-(the peak's weight raised once, so that the second solve pushes the peak down). The least
+(the peak's weight raised twice, each solve warm-started from the last, so that the peak is
+pushed down in steps). The least
 ``s`` found over a few starts is the factor on the limits at which a swing-up is known to
 exist: above 1 it says how much stronger the actuators (or how much looser the limits) must
 be, at most 1 that the limits allow a swing-up the search missed.
@@ -107,7 +108,7 @@ def least_effort_program(problem, knots: int, weight: float):
         prog.AddLinearConstraint(A, np.full(2 * knots, -np.inf), np.zeros(2 * knots),
                                  np.concatenate([program.U[:, i], s]))
     duration = problem.duration if problem.duration is not None else problem.max_duration
-    unit = float(np.sqrt(np.mean(limits[np.isfinite(limits)] ** 2)))  # N*m of peak per s
+    unit = float(np.sqrt(np.mean(limits[np.isfinite(limits)] ** 2)))  # N*m: s * unit, a peak
     prog.AddLinearCost([weight * gravity_torque(params) * duration * unit], 0.0, s)
     return program, s
 
@@ -145,6 +146,8 @@ def least_effort(problem, *, starts: int = 6, seed: int = 0, solver: str = "ipop
         for k, weight in enumerate(PEAK_WEIGHTS):
             program, s = least_effort_program(problem, knots, weight)
             program.set_initial_trajectory(*guess)
+            # s starts at 1 in every solve (IPOPT's slacks take up a guess over it); from the
+            # last solve's peak instead, measured: no better overall (docs/benchmarks.md).
             program.prog.SetInitialGuess(s, [1.0])
             begin = time.perf_counter()
             out = solve_program(program.prog, solver, max_iterations=max_iterations,
