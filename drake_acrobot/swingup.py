@@ -398,18 +398,15 @@ def _from_least_effort(problem, strategy, name, refiner, least, failed, stages, 
     re-solved for least effort at the limits on the problem's grid and ranked, is the one
     optimum :func:`_polish` gets. Returns what ``_polish`` does (the ``failed`` answer where
     the re-solve fails)."""
-    label = f"least effort limits x{least.scale:.3g}, {least.start}"
-    path = (Refine(problem.knots), *strategy.rank_path())
-    result = run_path(problem, (least.samples, None, label), path, strategy, refiner)
-    if progress is not None:
-        for report in result:
-            progress(report.describe())
-    reports = (*stages, *result)
+    origin = Candidate(f"least effort limits x{least.scale:.3g}, {least.start}", 0, ())
+    reports = list(stages)
+    result = _run(problem, origin, (Refine(problem.knots), *strategy.rank_path()), strategy,
+                  refiner, name, reports, progress, least.samples)
     if not (result[-1].success and result[-1].knots == problem.knots):
         status = (f"{failed.status}; re-solving that swing-up for least effort at the limits "
                   f"failed: {result[-1].describe()}")
-        return problem, replace(failed, status=status), reports, (), ()
-    found = SearchResult(reports, (Candidate(label, 0, result),))
+        return problem, replace(failed, status=status), tuple(reports), (), ()
+    found = SearchResult(tuple(reports), (replace(origin, reports=result),))
     problem, answer, reports, optima, notes = _polish(problem, strategy, name, refiner, found,
                                                       progress)
     said = (f"no start of the search completed; the plan is re-solved from a swing-up found "
