@@ -159,6 +159,26 @@ HESSIANS = {
 """IPOPT's options per ``hessian`` of :func:`solve_swingup_casadi`."""
 
 
+def hermite_simpson_defects(f, X, U, h):
+    """The collocation defects (nx, K - 1) of knots ``X`` (nx, K), ``U`` (nu, K) with step
+    ``h``: every knot's dynamics once, shared by its two segments (``Function.map``)."""
+    K = X.shape[1]
+    F = f.map(K)(X, U)
+    Xc = (X[:, :-1] + X[:, 1:]) / 2 + h / 8 * (F[:, :-1] - F[:, 1:])
+    Xdc = 1.5 / h * (X[:, 1:] - X[:, :-1]) - (F[:, :-1] + F[:, 1:]) / 4
+    return Xdc - f.map(K - 1)(Xc, (U[:, :-1] + U[:, 1:]) / 2)
+
+
+def boundary_bounds(n: int, K: int) -> tuple[np.ndarray, np.ndarray]:
+    """(lower, upper) bounds (2n, K) on the knots' states: hanging at rest first, upright
+    (``q1 = pi``, the rest 0, at rest) last, free between."""
+    lx, ux = np.full((2 * n, K), -np.inf), np.full((2 * n, K), np.inf)
+    lx[:, 0] = ux[:, 0] = 0.0
+    lx[0, -1] = ux[0, -1] = np.pi
+    lx[1:, -1] = ux[1:, -1] = 0.0
+    return lx, ux
+
+
 def solve_swingup_casadi(params, *, knots=41, duration=4.0, torque_limit=10.0,
                          guess_x=None, guess_u=None, free=None, print_level=0,
                          hessian="exact", ipopt_options=None) -> CasadiSolve:
@@ -176,10 +196,7 @@ def solve_swingup_casadi(params, *, knots=41, duration=4.0, torque_limit=10.0,
     T = ca.SX.sym("T") if free is not None else duration
     h = T / (K - 1)
     X, U = ca.SX.sym("X", 2 * n, K), ca.SX.sym("U", nu, K)
-    F = f.map(K)(X, U)  # every knot's dynamics, once
-    Xc = (X[:, :-1] + X[:, 1:]) / 2 + h / 8 * (F[:, :-1] - F[:, 1:])
-    Xdc = 1.5 / h * (X[:, 1:] - X[:, :-1]) - (F[:, :-1] + F[:, 1:]) / 4
-    defects = Xdc - f.map(K - 1)(Xc, (U[:, :-1] + U[:, 1:]) / 2)
+    defects = hermite_simpson_defects(f, X, U, h)
     w = np.full(K, 1.0)
     w[[0, -1]] = 0.5
     cost = h * ca.sum2(ca.sum1(U ** 2) * w[None, :])
@@ -190,10 +207,7 @@ def solve_swingup_casadi(params, *, knots=41, duration=4.0, torque_limit=10.0,
                                                        **(ipopt_options or {})}})
     x0, xf = np.zeros(2 * n), np.zeros(2 * n)
     xf[0] = np.pi
-    inf = np.inf
-    lx, ux = np.full((2 * n, K), -inf), np.full((2 * n, K), inf)
-    lx[:, 0] = ux[:, 0] = x0
-    lx[:, -1] = ux[:, -1] = xf
+    lx, ux = boundary_bounds(n, K)
     limit = effort_bounds(torque_limit, nu)[:, None]
     lu, uu = np.tile(-limit, (1, K)), np.tile(limit, (1, K))
     s = np.linspace(0.0, 1.0, K)
@@ -227,10 +241,7 @@ def solve_least_peak_casadi(params, *, knots, duration, guess_x, print_level=0,
     f = closed_form_dynamics(params)
     h = duration / (K - 1)
     X, U, s = ca.SX.sym("X", 2 * n, K), ca.SX.sym("U", nu, K), ca.SX.sym("s")
-    F = f.map(K)(X, U)
-    Xc = (X[:, :-1] + X[:, 1:]) / 2 + h / 8 * (F[:, :-1] - F[:, 1:])
-    Xdc = 1.5 / h * (X[:, 1:] - X[:, :-1]) - (F[:, :-1] + F[:, 1:]) / 4
-    defects = ca.vec(Xdc - f.map(K - 1)(Xc, (U[:, :-1] + U[:, 1:]) / 2))
+    defects = ca.vec(hermite_simpson_defects(f, X, U, h))
     limits = effort_bounds(params.torque_limit, nu)
     limited = [i for i in range(nu) if np.isfinite(limits[i])]
     peaks = [ca.vec(U[i, :]) / limits[i] for i in limited]
@@ -239,11 +250,7 @@ def solve_least_peak_casadi(params, *, knots, duration, guess_x, print_level=0,
     solver = ca.nlpsol("least_peak", "ipopt", {"x": z, "f": s, "g": g},
                        {"print_time": False, "ipopt": {"print_level": print_level,
                                                        "max_iter": max_iterations}})
-    lx, ux = np.full((2 * n, K), -np.inf), np.full((2 * n, K), np.inf)
-    lx[:, 0] = ux[:, 0] = 0.0
-    goal = np.zeros(2 * n)
-    goal[0] = np.pi
-    lx[:, -1] = ux[:, -1] = goal
+    lx, ux = boundary_bounds(n, K)
     side = len(limited) * K
     lbg = np.concatenate([np.zeros(defects.numel()), np.full(side, -np.inf), np.zeros(side)])
     ubg = np.concatenate([np.zeros(defects.numel()), np.zeros(side), np.full(side, np.inf)])
