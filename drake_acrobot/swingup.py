@@ -39,6 +39,7 @@ from .strategy import (  # noqa: F401 - re-exported for the swing-up's users
     Candidate,
     SearchResult,
     Strategy,
+    _complete,
     distinct,
     initial_guess,
     run_path,
@@ -402,7 +403,7 @@ def _from_least_effort(problem, strategy, name, refiner, least, failed, stages, 
     reports = list(stages)
     result = _run(problem, origin, (Refine(problem.knots), *strategy.rank_path()), strategy,
                   refiner, name, reports, progress, least.samples)
-    if not (result[-1].success and result[-1].knots == problem.knots):
+    if not _complete(result, problem.knots):
         status = (f"{failed.status}; re-solving that swing-up for least effort at the limits "
                   f"failed: {result[-1].describe()}")
         return problem, replace(failed, status=status), tuple(reports), (), ()
