@@ -22,6 +22,7 @@ from .chains import REFERENCE_CHAINS
 from .errors import AcrobotError
 from .params import (
     DEFAULT_MESH_TOLERANCE,
+    DEFAULT_REJECT_MISS,
     DEFAULT_TORQUE_LIMIT,
     MAX_LINKS,
     MIN_LINKS,
@@ -303,7 +304,8 @@ def cmd_swingup(args) -> int:
         raise AcrobotError(f"--direct-starts must be an integer >= 0, got {args.direct_starts}")
     if args.budget is not None and not (math.isfinite(args.budget) and args.budget > 0):
         raise AcrobotError(f"--budget must be a number of seconds > 0, got {args.budget:g}")
-    strategy = replace(base, mesh_tolerance=args.mesh_tolerance, workers=args.workers,
+    strategy = replace(base, mesh_tolerance=args.mesh_tolerance, reject_miss=args.reject_miss,
+                       workers=args.workers,
                        hops=args.hops, seed_starts=args.starts or base.seed_starts,
                        budget_s=args.budget, direct_starts=args.direct_starts)
     extra_time, upright_tolerance = _tracking_options(args)
@@ -458,6 +460,12 @@ def build_parser() -> argparse.ArgumentParser:
                         "within this of the next knot (rad, rad/s; default "
                         f"{DEFAULT_MESH_TOLERANCE:g}), or 'none': uniform knots (faster; "
                         "a segment or two may miss by 0.1 rad or more)")
+    p.add_argument("--reject-miss", type=_number_or_none("--reject-miss"),
+                   default=DEFAULT_REJECT_MISS,
+                   help="a plan whose knots still miss the model by more than this after the "
+                        "mesh (rad, rad/s; default "
+                        f"{DEFAULT_REJECT_MISS:g}) is no swing-up: it fails (exit 3); 'none': "
+                        "keep it with a warning")
     p.add_argument("--workers", type=int,
                    help="processes for the multi-start (default: one per core)")
     p.add_argument("--quick", action="store_true",

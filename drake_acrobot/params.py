@@ -38,6 +38,12 @@ DEFAULT_MESH_TOLERANCE = 1e-2
 """rad, rad/s: the swing-up's default bound on every segment's independent-integration error
 (``Strategy.mesh_tolerance``)."""
 
+DEFAULT_REJECT_MISS = 1.0
+"""rad, rad/s: a swing-up whose knots, each segment integrated on its own, still miss the next
+knot by more than this after the mesh is no trajectory of the model and is reported failed
+(``Strategy.reject_miss``): a radian is beyond what a controller linearized about the plan
+can take up (sin departs from its tangent by 16 % there)."""
+
 BOUNDS = {
     "masses": (1e-6, 1e6),  # kg
     "lengths": (1e-4, 1e4),  # m

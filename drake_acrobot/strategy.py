@@ -63,7 +63,7 @@ from pydrake.trajectories import PiecewisePolynomial
 
 from .accuracy import equidistribute, knot_integration_errors, objective
 from .errors import ProblemError
-from .params import DEFAULT_MESH_TOLERANCE
+from .params import DEFAULT_MESH_TOLERANCE, DEFAULT_REJECT_MISS
 from .pumping import pumping_family, pumping_guess
 from .solvers import solve_program
 from .stages import (
@@ -264,6 +264,13 @@ class Strategy:
             acrobots no search plans, 1.466, 1.237 and 1.868 times their limits against
             1.465, 1.227 and 1.749 from CasADi's 24 least-peak starts); where that is within
             the limits, the plan goes on from that swing-up. 0: not computed.
+        reject_miss: where a mesh tolerance is asked, a plan whose worst segment still misses
+            its next knot by more than this (rad, rad/s; ``DEFAULT_REJECT_MISS``) after the
+            mesh (and densify) is reported failed, its status saying by how much: its knots
+            are no trajectory of the model, only of a grid too coarse to see the difference
+            (measured, docs/benchmarks.md, stop 41: random acrobot 5's "plan" missed by 6.3
+            rad, and CasADi found no swing-up of it within its limits on 161 knots). Misses
+            between the tolerance and this are planned and noted. None: never rejected.
     """
 
     seed_knots: int = 11
@@ -308,6 +315,7 @@ class Strategy:
     quadratic_cost: bool = True
     scale_inputs: bool = True
     least_effort_starts: int = 6
+    reject_miss: float | None = DEFAULT_REJECT_MISS
 
     def __post_init__(self) -> None:
         counts = {"seed_knots": 3, "seed_starts": 1, "refine_max_iterations": 1, "hop_batch": 1,
@@ -333,6 +341,11 @@ class Strategy:
                 and math.isfinite(self.mesh_tolerance) and self.mesh_tolerance > 0):
             raise ProblemError(f"Strategy.mesh_tolerance must be None or finite and > 0, "
                                f"got {self.mesh_tolerance!r}")
+        if self.reject_miss is not None and not (
+                isinstance(self.reject_miss, int | float) and not isinstance(self.reject_miss, bool)
+                and math.isfinite(self.reject_miss) and self.reject_miss > 0):
+            raise ProblemError(f"Strategy.reject_miss must be None or finite and > 0 (rad, "
+                               f"rad/s), got {self.reject_miss!r}")
         if self.budget_s is not None and not (
                 isinstance(self.budget_s, int | float) and not isinstance(self.budget_s, bool)
                 and math.isfinite(self.budget_s) and self.budget_s > 0):

@@ -362,12 +362,14 @@ def plan_swingup(
             found = search(problem, strategy, refiner, pool, progress)
             problem, answer, stages, optima, notes = _polish(problem, strategy, name, refiner,
                                                              found, progress)
-        if not answer.success and not optima:
+        answer, missed = _rejected(problem, strategy, answer)
+        if not answer.success and (missed or not optima):
             answer, stages, least = _least_effort(problem, strategy, seed_solver, answer,
                                                    stages, progress)
             if least is not None and least.scale <= 1.0:
                 problem, answer, stages, optima, notes = _from_least_effort(
                     problem, strategy, name, refiner, least, answer, stages, progress)
+                answer, _ = _rejected(problem, strategy, answer)
         tolerance = strategy.mesh_tolerance
         notes += () if strategy.budget_s is None else (
             f"the time budget of {strategy.budget_s:g} s ran {found.budget_rounds} round(s) of "
@@ -376,6 +378,27 @@ def plan_swingup(
     wall = time.perf_counter() - start
     return replace(_result(problem, name, seed_solver, answer, wall, stages, tolerance, optima,
                            notes=notes, strategy=described), least_effort=least)
+
+
+def _rejected(problem, strategy, answer: _Answer) -> tuple[_Answer, bool]:
+    """``Strategy.reject_miss``: a planned answer whose worst segment, integrated on its own,
+    misses its next knot by more than that (where a mesh tolerance was asked) as a failure
+    whose status says by how much (the notes say which grids were tried). Returns (the
+    answer, whether it was rejected)."""
+    bound, tolerance = strategy.reject_miss, strategy.mesh_tolerance
+    if not answer.success or bound is None or tolerance is None:
+        return answer, False
+    errors = knot_integration_errors(problem.params, answer.t, answer.x, answer.u)
+    worst = float(np.max(errors))
+    if not worst > bound:
+        return answer, False
+    status = (f"no swing-up whose knots obey the model was found: segment "
+              f"{int(np.argmax(errors)) + 1} of the best plan's {len(errors)}, integrated on "
+              f"its own, misses its next knot by {worst:.3g} (rad, rad/s; Strategy.reject_miss "
+              f"{bound:g}, mesh tolerance {tolerance:g}), so its knots are no trajectory of "
+              f"the model (the problem may be infeasible: more knots, a longer duration or "
+              f"larger effort limits may help)")
+    return replace(answer, success=False, status=status), True
 
 
 def _least_effort(problem, strategy, solver, answer, stages, progress):
@@ -410,7 +433,7 @@ def _from_least_effort(problem, strategy, name, refiner, least, failed, stages, 
     found = SearchResult(tuple(reports), (replace(origin, reports=result),))
     problem, answer, reports, optima, notes = _polish(problem, strategy, name, refiner, found,
                                                       progress)
-    said = (f"no start of the search completed; the plan is re-solved from a swing-up found "
+    said = (f"the search found no plan; the plan is re-solved from a swing-up found "
             f"within {least.scale:.3g} times the effort limits (Strategy.least_effort_starts)")
     return problem, answer, reports, optima, (said, *notes)
 

@@ -67,8 +67,8 @@ def test_bad_input_is_one_line_exit_2(capsys, tmp_path, argv, words):
 @pytest.fixture(scope="module")
 def swingup_dir(tmp_path_factory):
     out = tmp_path_factory.mktemp("swingup") / "run"
-    code = main(["swingup", "--links", "2", "--knots", "11", "--solver", "snopt", "--quick",
-                 "--out", str(out)])
+    code = main(["swingup", "--links", "2", "--knots", "21", "--solver", "snopt", "--quick",
+                 "--out", str(out)])  # 11 knots at 4 s are too few for a swing-up of the model
     assert code == 0
     return out
 
@@ -99,7 +99,8 @@ def test_swingup_result_json_fields(swingup_dir):
         assert key in result, key
     assert result["knot_tolerance"] == 0.01  # the default mesh refinement
     assert result["knots_meet_tolerance"] is (result["knot_integration_error"] <= 0.01)
-    assert result["success"] is True and result["solver"] == "snopt" and result["knots"] == 11
+    assert result["success"] is True and result["solver"] == "snopt"
+    assert result["knots"] in (21, 41)  # 41: Strategy.densify, where 21 miss the tolerance
     assert result["params"]["masses_kg"] == [1.0, 1.0]
     assert result["params"]["torque_limit_Nm"] == [10.0]
     assert result["boundary_error"] < 1e-6
@@ -114,7 +115,8 @@ def test_swingup_result_json_fields(swingup_dir):
 def test_swingup_csvs(swingup_dir):
     with open(swingup_dir / "trajectory.csv") as f:
         rows = list(csv.reader(f))
-    assert rows[0] == ["t", "q1", "q2", "v1", "v2", "u2"] and len(rows) == 12
+    knots = json.loads((swingup_dir / "result.json").read_text())["knots"]
+    assert rows[0] == ["t", "q1", "q2", "v1", "v2", "u2"] and len(rows) == knots + 1
     last = [float(v) for v in rows[-1]]
     assert last[0] == pytest.approx(4.0) and last[1] == pytest.approx(3.14159265, abs=1e-6)
     with open(swingup_dir / "trajectory_dense.csv") as f:
@@ -133,9 +135,27 @@ def test_swingup_mesh_tolerance_none_keeps_uniform_knots_and_a_miss_warns(capsys
         t = np.array([float(row[0]) for row in list(csv.reader(f))[1:]])
     assert np.allclose(np.diff(t), 0.4)
     code, _, err = run(capsys, "swingup", "--knots", "11", "--mesh-tolerance", "1e-9",
-                       "--solver", "snopt", "--quick", "--no-animation",
-                       "--out", str(tmp_path / "tight"))
+                       "--reject-miss", "none", "--solver", "snopt", "--quick",
+                       "--no-animation", "--out", str(tmp_path / "tight"))
     assert code == 0 and "misses its next knot" in err  # a plan, but told it is not that good
+
+
+def test_swingup_whose_knots_miss_by_more_than_reject_miss_fails(capsys, tmp_path):
+    out = tmp_path / "rejected"
+    code, _, err = run(capsys, "swingup", "--knots", "11", "--mesh-tolerance", "1e-9",
+                       "--reject-miss", "1e-9", "--solver", "snopt", "--quick",
+                       "--no-animation", "--out", str(out))
+    assert code == 3 and "no swing-up whose knots obey the model was found" in err
+    result = json.loads((out / "result.json").read_text())
+    assert result["success"] is False and result["knot_integration_error"] > 1e-9
+
+
+@pytest.mark.parametrize("bad", ["0", "-1", "inf", "nan"])
+def test_swingup_refuses_a_reject_miss_that_is_not_positive(capsys, tmp_path, bad):
+    out = tmp_path / "never"
+    code, _, err = run(capsys, "swingup", f"--reject-miss={bad}", "--out", str(out))
+    assert code == 2 and "reject_miss" in err and len(err.strip().splitlines()) == 1
+    assert not out.exists()
 
 
 def test_swingup_failure_writes_only_the_result(capsys, tmp_path):

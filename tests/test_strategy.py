@@ -405,7 +405,8 @@ def _scripted_mesh(monkeypatch, meets):
 
 
 DENSE = dict(seed_starts=2, local_rounds=0, workers=1, windings=(0,), s_windings=(),
-             duration_continuation=None, continuations=((None, 1.0),))
+             duration_continuation=None, continuations=((None, 1.0),),
+             reject_miss=None)  # the scripted knots are no trajectory of the model
 
 
 @pytest.mark.parametrize("dense_meets", [True, False])
@@ -455,7 +456,7 @@ def test_only_promising_optima_are_ranked(monkeypatch):
     monkeypatch.setattr(strategy_module, "_mesh", mesh)
     plan = plan_swingup(PROBLEM, solver="snopt", strategy=Strategy(
         seed_starts=5, rank_candidates=3, local_rounds=0, workers=1, windings=(0,),
-        duration_continuation=None))
+        duration_continuation=None, reject_miss=None))  # scripted knots: no trajectory
     assert RANK_RATIO == 2.0
     assert ranked[:3] == ["start 1", "start 2", "start 3"]  # <= 2 x 50, at most 3
     assert [o["found_by"] for o in plan.optima] == ["start 1", "start 2", "start 3"]

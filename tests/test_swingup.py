@@ -150,7 +150,9 @@ def test_numpy_stages_then_a_final_solve_on_the_plant(small_plans):
 
 
 def test_a_plan_on_two_worker_processes_is_a_valid_plan():
-    plan = plan_swingup(SMALL, solver="snopt", strategy=replace(QUICK, workers=2))
+    # 21 knots: on SMALL's 11 a segment misses the model by radians (Strategy.reject_miss)
+    plan = plan_swingup(replace(SMALL, knots=21), solver="snopt",
+                        strategy=replace(QUICK, workers=2))
     assert plan.success, plan.status
     assert plan.boundary_error < 1e-6 and plan.torque_violation <= 1e-9
     assert plan.dynamics_error_midpoint < 1e-5
@@ -426,7 +428,7 @@ def test_default_knots_follow_the_link_count_and_the_duration():
 
 def test_a_missed_tolerance_is_reported_not_hidden():
     plan = plan_swingup(SMALL, solver="snopt", strategy=Strategy(
-        seed_starts=3, mesh_tolerance=1e-6, mesh_rounds=1, local_rounds=0))
+        seed_starts=3, mesh_tolerance=1e-6, mesh_rounds=1, local_rounds=0, reject_miss=None))
     assert plan.success, plan.status  # the plan solves its transcription...
     assert plan.knot_integration_error > 1e-6 and plan.knots_meet_tolerance is False  # ...but
 
