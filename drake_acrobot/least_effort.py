@@ -64,6 +64,7 @@ class LeastEffort:
     def to_dict(self) -> dict:
         """Plain-JSON form (without the knots and reports)."""
         return {"scale": self.scale, "peaks_Nm": list(self.peaks), "start": self.start,
+                "knots": len(self.samples[0]) if len(self.samples) else None,
                 "worst_segment_error": self.worst_segment_error}
 
     def describe(self, problem) -> str:
@@ -73,8 +74,9 @@ class LeastEffort:
         peaks = ", ".join(f"|u{i + 1}| <= {p:.3g} N*m" for i, p in enumerate(self.peaks)
                           if np.isfinite(limits[i]))
         side = "above" if self.scale > 1 else "within"
+        knots = len(self.samples[0]) if len(self.samples) else problem.knots
         return (f"the least effort limits at which a swing-up of {_span(problem)} on "
-                f"{problem.knots} uniform knots was found are {self.scale:.3g} times the "
+                f"{knots} uniform knots was found are {self.scale:.3g} times the "
                 f"chain's, {side} them ({peaks}; {self.start}, worst segment error "
                 f"{self.worst_segment_error:.2g}; a bound from local solves, not a proof)")
 
@@ -127,14 +129,25 @@ def _scale(params, u: np.ndarray) -> tuple[float, tuple[float, ...]]:
     return float(np.max(peaks[limited] / limits[limited])), tuple(float(p) for p in peaks)
 
 
+ACCURACY_DOUBLINGS = 2
+"""With an ``accuracy`` asked, how many times the least found may be re-solved on twice the
+segments until its knots obey the model to it: on the problem's uniform knots the least found
+misses by 0.36-0.58 rad on the random acrobots 1, 15 and 16 and by 8.5 on random 5 (stop 41),
+a figure of a grid too coarse for the swing-up rather than of the chain."""
+
+
 def least_effort(problem, *, starts: int = 6, seed: int = 0, solver: str = "ipopt",
                  max_iterations: int = 500, tolerance: float = 1e-6,
-                 progress=None) -> LeastEffort | None:
+                 accuracy: float | None = None, progress=None) -> LeastEffort | None:
     """The least factor on ``problem``'s effort limits at which a swing-up of its duration
     on its knots was found, from ``starts`` of the search's starts (the straight line and
     its perturbations of ``seed``, :func:`~drake_acrobot.strategy.initial_guess`), each
     solved with the weights of :data:`PEAK_WEIGHTS` in turn; None if no solve converged.
-    ``progress`` (optional) receives one line per solver call."""
+    ``accuracy`` (rad, rad/s; None: none): where the least found has a segment that,
+    integrated on its own, misses its next knot by more, it is re-solved (the last weight) on
+    twice the segments, up to :data:`ACCURACY_DOUBLINGS` times, and the factor is that of the
+    finest knots solved (their number in ``LeastEffort.samples``). ``progress`` (optional)
+    receives one line per solver call."""
     from .strategy import initial_guess
 
     knots, params = problem.knots, problem.params
@@ -144,29 +157,49 @@ def least_effort(problem, *, starts: int = 6, seed: int = 0, solver: str = "ipop
         label = Start(j).label
         guess = (initial_guess(problem, Start(j), knots, seed), None)
         for k, weight in enumerate(PEAK_WEIGHTS):
-            program, s = least_effort_program(problem, knots, weight)
-            program.set_initial_trajectory(*guess)
-            # s starts at 1 in every solve (IPOPT's slacks take up a guess over it); from the
-            # last solve's peak instead, measured: no better overall (docs/benchmarks.md).
-            program.prog.SetInitialGuess(s, [1.0])
-            begin = time.perf_counter()
-            out = solve_program(program.prog, solver, max_iterations=max_iterations,
-                                tolerance=tolerance, warm_start=k > 0)
-            samples = program.samples(out.result)
-            report = StageReport.of("least-effort", label, knots, solver, "numpy", out,
-                                    time.perf_counter() - begin, samples=samples)
+            report = _solve(problem, knots, weight, guess, label, solver, max_iterations,
+                            tolerance, warm_start=k > 0)
             reports.append(report)
             if progress is not None:
                 progress(report.describe())
             if not report.success:
                 break
-            scale, peaks = _scale(params, samples[2])
+            scale, peaks = _scale(params, report.samples[2])
             if best is None or scale < best[0]:
-                best = (scale, peaks, label, samples)
-            guess = hermite_trajectories(params, *samples)
+                best = (scale, peaks, label, report.samples)
+            guess = hermite_trajectories(params, *report.samples)
     if best is None:
         return None
     scale, peaks, label, samples = best
     worst = float(np.max(knot_integration_errors(params, *samples)))
+    for _ in range(ACCURACY_DOUBLINGS if accuracy is not None else 0):
+        if worst <= accuracy:
+            break
+        finer = 2 * len(samples[0]) - 1
+        report = _solve(problem, finer, PEAK_WEIGHTS[-1],
+                        hermite_trajectories(params, *samples), label, solver,
+                        max_iterations, tolerance, warm_start=True)
+        reports.append(report)
+        if progress is not None:
+            progress(report.describe())
+        if not report.success:
+            break  # the coarser knots stand, with their miss
+        samples = report.samples
+        scale, peaks = _scale(params, samples[2])
+        worst = float(np.max(knot_integration_errors(params, *samples)))
     return LeastEffort(scale, peaks, label, samples, worst, tuple(reports))
 
+
+def _solve(problem, knots, weight, guess, label, solver, max_iterations, tolerance,
+           warm_start) -> StageReport:
+    """One least-effort solve on ``knots`` from ``guess`` (trajectories, or knots and None)."""
+    program, s = least_effort_program(problem, knots, weight)
+    program.set_initial_trajectory(*guess)
+    # s starts at 1 in every solve (IPOPT's slacks take up a guess over it); from the last
+    # solve's peak instead, measured: no better overall (docs/benchmarks.md).
+    program.prog.SetInitialGuess(s, [1.0])
+    begin = time.perf_counter()
+    out = solve_program(program.prog, solver, max_iterations=max_iterations,
+                        tolerance=tolerance, warm_start=warm_start)
+    return StageReport.of("least-effort", label, knots, solver, "numpy", out,
+                          time.perf_counter() - begin, samples=program.samples(out.result))

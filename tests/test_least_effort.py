@@ -1,5 +1,6 @@
 """The least effort limits found for a swing-up: what a failed plan tells its user."""
 
+from dataclasses import replace
 from types import SimpleNamespace
 
 import numpy as np
@@ -59,6 +60,24 @@ def test_the_least_found_is_the_cheapest_peak_of_every_converged_solve():
 def test_a_chain_without_effort_limits_has_no_least_effort_limits():
     with pytest.raises(ProblemError, match="effort limits"):
         least_effort(SwingUpProblem(AcrobotParams(), knots=11), starts=1)
+
+
+def test_with_an_accuracy_the_least_found_is_refined_on_finer_knots():
+    # On 11 knots in 4 s the least found misses the model by radians; with an accuracy asked
+    # it is re-solved on 21, then 41 knots, until its segments obey the model to it.
+    problem = SwingUpProblem(default_params(2), knots=11)
+    least = least_effort(problem, starts=1, accuracy=0.01)
+    assert least is not None
+    knots = len(least.samples[0])
+    finer = [r.knots for r in least.reports if r.knots > 11]
+    assert finer == [21, 41][:len(finer)] and knots in (11, *finer)
+    refined_all = least.reports[-1].success and knots == 41
+    assert least.worst_segment_error <= 0.01 or refined_all or not least.reports[-1].success
+    _check_plan(replace(problem, knots=knots), least)
+    assert least.to_dict()["knots"] == knots
+    assert f"on {knots} uniform knots" in least.describe(problem)
+    coarse = least_effort(problem, starts=1)  # no accuracy asked: the problem's knots only
+    assert len(coarse.samples[0]) == 11 and {r.knots for r in coarse.reports} == {11}
 
 
 def _failing_search(problem):
