@@ -11,14 +11,16 @@ pushed down in steps). The least
 exist: above 1 it says how much stronger the actuators (or how much looser the limits) must
 be, at most 1 that the limits allow a swing-up the search missed.
 
-It is an upper bound on the least factor (each start finds a local optimum), on the
-problem's uniform knots (its figure, like the search's, is the transcription's), and not a
-proof that no swing-up exists within the limits. Measured (``benchmarks/least_effort.py``,
-docs/benchmarks.md, stop 40), against CasADi's exact-Hessian solves of the pure least-peak
-problem from 24 random starts: on the random acrobots no search plans (1, 15, 16 of the
-quality table) 1.466, 1.237 and 1.868 times their limits in 13-15 s, CasADi's best 1.465,
-1.227 and 1.749; on random acrobot 5, whose search plans within its limits on knots that
-miss the dynamics by 6.3 rad, 1.58 (CasADi's 1.11).
+It is an upper bound on the least factor (each start finds a local optimum), on uniform
+knots (the problem's, or with an ``accuracy`` asked finer ones until the least found obeys the
+model to it), and not a proof that no swing-up exists within the limits. Measured
+(``benchmarks/least_effort.py``, docs/benchmarks.md, stops 40 and 41), against CasADi's
+exact-Hessian solves of the pure least-peak problem from 24 random starts: on the random
+acrobots no search plans (1, 15, 16 of the quality table) 1.466, 1.237 and 1.868 times their
+limits on 49 knots in 13-15 s (CasADi's best 1.465, 1.227 and 1.749), and refined to 193 knots
+1.469, 1.150 and 1.769 (random 15: CasADi's best on 193, 1.129). On random acrobot 5 (49 knots
+1.58, missing the model by 8.5 rad; CasADi's 1.11) the least found on 193 knots is 0.93, and
+refined on 385 it misses by 0.0095: a swing-up within its limits that 49 knots cannot hold.
 """
 
 from __future__ import annotations

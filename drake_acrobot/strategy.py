@@ -257,20 +257,23 @@ class Strategy:
             input_scale`; measured, docs/benchmarks.md, stop 37: the DFKI acrobot's plan in
             about half the time, the same optimum; no other chain of the quality table is
             scaled). False: never.
-        least_effort_starts: where no start completes and the chain has effort limits, the
-            failed plan says the least factor on them at which a swing-up of its duration
-            was found, from this many starts (:func:`~drake_acrobot.least_effort.
-            least_effort`; measured, docs/benchmarks.md, stop 40: 13-15 s on the random
-            acrobots no search plans, 1.466, 1.237 and 1.868 times their limits against
-            1.465, 1.227 and 1.749 from CasADi's 24 least-peak starts); where that is within
-            the limits, the plan goes on from that swing-up. 0: not computed.
+        least_effort_starts: where no start completes (or the best plan is rejected:
+            ``reject_miss``) and the chain has effort limits, the failed plan says the least
+            factor on them at which a swing-up of its duration was found, from this many
+            starts (:func:`~drake_acrobot.least_effort.least_effort`, refined until its knots
+            obey the model to ``mesh_tolerance``; measured, docs/benchmarks.md, stop 40:
+            13-15 s on the random acrobots no search plans, 1.466, 1.237 and 1.868 times their
+            limits against 1.465, 1.227 and 1.749 from CasADi's 24 least-peak starts); where
+            that is within the limits, the plan goes on from that swing-up. 0: not computed.
         reject_miss: where a mesh tolerance is asked, a plan whose worst segment still misses
             its next knot by more than this (rad, rad/s; ``DEFAULT_REJECT_MISS``) after the
-            mesh (and densify) is reported failed, its status saying by how much: its knots
-            are no trajectory of the model, only of a grid too coarse to see the difference
-            (measured, docs/benchmarks.md, stop 41: random acrobot 5's "plan" missed by 6.3
-            rad, and CasADi found no swing-up of it within its limits on 161 knots). Misses
-            between the tolerance and this are planned and noted. None: never rejected.
+            mesh (and densify) is rejected: its knots are no trajectory of the model, only of
+            a grid too coarse to see the difference. The least effort limits are then looked
+            for on four times the segments, and the plan goes on there where they are within
+            the limits; else it fails, its status saying by how much the knots missed
+            (measured, docs/benchmarks.md, stop 41: random acrobot 5's "plan" of 39.84 missed
+            by 6.3 rad on 49 knots; on 193 it plans at 77.89). Misses between the tolerance
+            and this are planned and noted. None: never rejected.
     """
 
     seed_knots: int = 11

@@ -364,11 +364,13 @@ def plan_swingup(
                                                              found, progress)
         answer, missed = _rejected(problem, strategy, answer)
         if not answer.success and (missed or not optima):
-            answer, stages, least = _least_effort(problem, strategy, seed_solver, answer,
+            # knots that missed the model even meshed: a swing-up may need finer ones
+            looked = _finer(problem) if missed else problem
+            answer, stages, least = _least_effort(looked, strategy, seed_solver, answer,
                                                    stages, progress)
             if least is not None and least.scale <= 1.0:
                 problem, answer, stages, optima, notes = _from_least_effort(
-                    problem, strategy, name, refiner, least, answer, stages, progress)
+                    problem, looked, strategy, name, refiner, least, answer, stages, progress)
                 answer, _ = _rejected(problem, strategy, answer)
         tolerance = strategy.mesh_tolerance
         notes += () if strategy.budget_s is None else (
@@ -401,6 +403,15 @@ def _rejected(problem, strategy, answer: _Answer) -> tuple[_Answer, bool]:
     return replace(answer, success=False, status=status), True
 
 
+def _finer(problem: SwingUpProblem) -> SwingUpProblem:
+    """``problem`` on four times the segments (at most ``MAX_KNOTS`` knots): where the best
+    plan's knots missed the model on its own and twice its segments (``Strategy.densify``),
+    the least effort limits are looked for there (measured, docs/benchmarks.md, stop 41:
+    random acrobot 5, whose 49 knots miss by 6.3 rad, has a swing-up within its limits on
+    193, found from them: 0.93 times its limits, then planned at 77.89)."""
+    return replace(problem, knots=max(problem.knots, min(4 * problem.knots - 3, MAX_KNOTS)))
+
+
 def _least_effort(problem, strategy, solver, answer, stages, progress):
     """A failed search's answer with the least effort limits found (``Strategy.
     least_effort_starts``) in its status: (answer, stages with its solver calls, LeastEffort or
@@ -418,24 +429,26 @@ def _least_effort(problem, strategy, solver, answer, stages, progress):
             (*stages, *least.reports), least)
 
 
-def _from_least_effort(problem, strategy, name, refiner, least, failed, stages, progress):
-    """Where a swing-up within the effort limits was found by :func:`_least_effort`: it,
-    re-solved for least effort at the limits on the problem's grid and ranked, is the one
-    optimum :func:`_polish` gets. Returns what ``_polish`` does (the ``failed`` answer where
-    the re-solve fails)."""
+def _from_least_effort(problem, looked, strategy, name, refiner, least, failed, stages,
+                       progress):
+    """Where a swing-up within the effort limits was found by :func:`_least_effort` on the
+    grid of ``looked`` (``problem``'s, or :func:`_finer`): it, re-solved for least effort at
+    the limits on that grid and ranked, is the one optimum :func:`_polish` gets. Returns what
+    ``_polish`` does (``problem`` and the ``failed`` answer where the re-solve fails)."""
     origin = Candidate(f"least effort limits x{least.scale:.3g}, {least.start}", 0, ())
     reports = list(stages)
-    result = _run(problem, origin, (Refine(problem.knots), *strategy.rank_path()), strategy,
+    result = _run(looked, origin, (Refine(looked.knots), *strategy.rank_path()), strategy,
                   refiner, name, reports, progress, least.samples)
-    if not _complete(result, problem.knots):
+    if not _complete(result, looked.knots):
         status = (f"{failed.status}; re-solving that swing-up for least effort at the limits "
                   f"failed: {result[-1].describe()}")
         return problem, replace(failed, status=status), tuple(reports), (), ()
     found = SearchResult(tuple(reports), (replace(origin, reports=result),))
-    problem, answer, reports, optima, notes = _polish(problem, strategy, name, refiner, found,
+    problem, answer, reports, optima, notes = _polish(looked, strategy, name, refiner, found,
                                                       progress)
-    said = (f"the search found no plan; the plan is re-solved from a swing-up found "
-            f"within {least.scale:.3g} times the effort limits (Strategy.least_effort_starts)")
+    said = (f"the search found no plan; the plan is re-solved on {problem.knots} knots from "
+            f"a swing-up found within {least.scale:.3g} times the effort limits "
+            f"(Strategy.least_effort_starts)")
     return problem, answer, reports, optima, (said, *notes)
 
 

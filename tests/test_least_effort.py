@@ -138,8 +138,8 @@ def test_a_swing_up_within_the_limits_is_planned_where_the_search_found_none(mon
                                                                    least_effort_starts=2))
     assert plan.least_effort is not None and plan.least_effort.scale <= 1.0
     assert plan.success, plan.status
-    assert plan.notes[0].startswith("the search found no plan; the plan is re-solved "
-                                    "from a swing-up found within")
+    assert plan.notes[0].startswith("the search found no plan; the plan is re-solved on 21 "
+                                    "knots from a swing-up found within")
     assert plan.boundary_error < 1e-6 and plan.torque_violation == 0.0
     assert plan.stages[-1].stage == "final" and plan.stages[-1].model == "plant"
     assert [o["chosen"] for o in plan.optima] == [True]

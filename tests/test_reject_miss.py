@@ -8,6 +8,7 @@ import pytest
 import drake_acrobot.swingup as su
 from drake_acrobot.accuracy import knot_integration_errors
 from drake_acrobot.errors import ProblemError
+from drake_acrobot.least_effort import LeastEffort
 from drake_acrobot.params import DEFAULT_REJECT_MISS, default_params
 from drake_acrobot.stages import StageReport
 from drake_acrobot.strategy import Strategy
@@ -88,14 +89,47 @@ def test_a_plan_of_knots_that_miss_fails_and_states_its_least_effort_limits(monk
         reports=(), candidates=(), budget_rounds=0))
     monkeypatch.setattr(su, "_polish", lambda problem, *args: (
         problem, su._answer(final), (final,), (optimum,), ()))
-    monkeypatch.setattr(su, "least_effort", lambda problem, **kwargs: asked.append(kwargs))
+    monkeypatch.setattr(su, "least_effort", lambda problem, **kwargs: asked.append(
+        (problem.knots, kwargs)))
     plan = plan_swingup(PROBLEM, solver="snopt",
                         strategy=Strategy(workers=1, reject_miss=bound))
     if bound is None:  # kept, with its miss for the user to see
         assert plan.success and plan.knots_meet_tolerance is False and asked == []
         return
-    assert not plan.success and plan.optima == (optimum,)
+    assert not plan.success and plan.optima == (optimum,) and plan.knots == 11
     assert plan.status.startswith("no swing-up whose knots obey the model was found")
     assert plan.status.endswith("no swing-up was found with any effort limits either "
                                 "(least-effort solves from 6 starts)")
-    assert len(asked) == 1
+    assert [knots for knots, _ in asked] == [41]  # four times the segments: su._finer
+    assert asked[0][1]["accuracy"] == Strategy().mesh_tolerance
+
+
+def test_a_swing_up_found_on_finer_knots_is_planned_there_and_checked_again(monkeypatch):
+    # The polish's knots miss (scripted); the least effort limits on four times the segments
+    # are within the limits (scripted), so the plan goes on there; what it plans is checked
+    # against the model again (scripted: it misses too, and fails).
+    final = _report(_line())
+    within = LeastEffort(0.5, (5.0,), "start 1", samples=final.samples)
+    went_on = []
+
+    def from_least(problem, looked, *args):
+        went_on.append((problem.knots, looked.knots))
+        return looked, su._answer(final), (final,), (), ("re-solved",)
+
+    monkeypatch.setattr(su, "search", lambda problem, *args: SimpleNamespace(
+        reports=(), candidates=(), budget_rounds=0))
+    monkeypatch.setattr(su, "_polish", lambda problem, *args: (
+        problem, su._answer(final), (final,), ({"cost": 1.0},), ()))
+    monkeypatch.setattr(su, "least_effort", lambda problem, **kwargs: within)
+    monkeypatch.setattr(su, "_from_least_effort", from_least)
+    plan = plan_swingup(PROBLEM, solver="snopt", strategy=Strategy(workers=1))
+    assert went_on == [(11, 41)] and plan.problem.knots == 41
+    assert not plan.success and plan.least_effort is within
+    assert plan.status.startswith("no swing-up whose knots obey the model was found")
+
+
+def test_finer_knots_are_four_times_the_segments_at_most_max_knots():
+    assert su._finer(PROBLEM).knots == 41
+    assert su._finer(SwingUpProblem(default_params(2))).knots == 193
+    assert su._finer(SwingUpProblem(default_params(2), knots=201)).knots == su.MAX_KNOTS
+    assert su._finer(SwingUpProblem(default_params(2), knots=su.MAX_KNOTS)).knots == su.MAX_KNOTS
