@@ -140,15 +140,17 @@ a figure of a grid too coarse for the swing-up rather than of the chain."""
 
 def least_effort(problem, *, starts: int = 6, seed: int = 0, solver: str = "ipopt",
                  max_iterations: int = 500, tolerance: float = 1e-6,
-                 accuracy: float | None = None, progress=None) -> LeastEffort | None:
+                 accuracy: float | None = None, max_knots: int = 401,
+                 progress=None) -> LeastEffort | None:
     """The least factor on ``problem``'s effort limits at which a swing-up of its duration
     on its knots was found, from ``starts`` of the search's starts (the straight line and
     its perturbations of ``seed``, :func:`~drake_acrobot.strategy.initial_guess`), each
     solved with the weights of :data:`PEAK_WEIGHTS` in turn; None if no solve converged.
     ``accuracy`` (rad, rad/s; None: none): where the least found has a segment that,
     integrated on its own, misses its next knot by more, it is re-solved (the last weight) on
-    twice the segments, up to :data:`ACCURACY_DOUBLINGS` times, and the factor is that of the
-    finest knots solved (their number in ``LeastEffort.samples``). ``progress`` (optional)
+    twice the segments, up to :data:`ACCURACY_DOUBLINGS` times and ``max_knots`` knots, and the
+    factor is that of the finest knots solved (their number in ``LeastEffort.samples``).
+    ``progress`` (optional)
     receives one line per solver call."""
     from .strategy import initial_guess
 
@@ -178,6 +180,8 @@ def least_effort(problem, *, starts: int = 6, seed: int = 0, solver: str = "ipop
         if worst <= accuracy:
             break
         finer = 2 * len(samples[0]) - 1
+        if finer > max_knots:
+            break
         report = _solve(problem, finer, PEAK_WEIGHTS[-1],
                         hermite_trajectories(params, *samples), label, solver,
                         max_iterations, tolerance, warm_start=True)

@@ -78,6 +78,8 @@ def test_with_an_accuracy_the_least_found_is_refined_on_finer_knots():
     assert f"on {knots} uniform knots" in least.describe(problem)
     coarse = least_effort(problem, starts=1)  # no accuracy asked: the problem's knots only
     assert len(coarse.samples[0]) == 11 and {r.knots for r in coarse.reports} == {11}
+    capped = least_effort(problem, starts=1, accuracy=0.01, max_knots=21)
+    assert max(r.knots for r in capped.reports) <= 21
 
 
 def _failing_search(problem):
