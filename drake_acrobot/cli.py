@@ -463,8 +463,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--reject-miss", type=_number_or_none("--reject-miss"),
                    default=DEFAULT_REJECT_MISS,
                    help="a plan whose knots still miss the model by more than this after the "
-                        "mesh (rad, rad/s; default "
-                        f"{DEFAULT_REJECT_MISS:g}) is no swing-up: it fails (exit 3); 'none': "
+                        f"mesh (rad, rad/s; default {DEFAULT_REJECT_MISS:g}) is no swing-up: "
+                        "it is planned again on four times the segments where a swing-up within "
+                        "the effort limits is found there, else it fails (exit 3); 'none': "
                         "keep it with a warning")
     p.add_argument("--workers", type=int,
                    help="processes for the multi-start (default: one per core)")

@@ -150,8 +150,7 @@ def least_effort(problem, *, starts: int = 6, seed: int = 0, solver: str = "ipop
     integrated on its own, misses its next knot by more, it is re-solved (the last weight) on
     twice the segments, up to :data:`ACCURACY_DOUBLINGS` times and ``max_knots`` knots, and the
     factor is that of the finest knots solved (their number in ``LeastEffort.samples``).
-    ``progress`` (optional)
-    receives one line per solver call."""
+    ``progress`` (optional) receives one line per solver call."""
     from .strategy import initial_guess
 
     knots, params = problem.knots, problem.params
