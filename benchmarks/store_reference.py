@@ -8,8 +8,9 @@ drawing other perturbations, or any ``--strategy`` expression), or the knots of 
 another commit), is re-solved on the fine grid of ``quality.accurate`` (8 times the
 segments, 16 where 8 miss); only if every segment there lands within 1e-3 of the next knot
 are every 8th (or 16th) of its knots written, with a header naming the row, the cost, the
-accuracy and what found it. An existing file is kept
-unless ``--replace`` is given and the new optimum is cheaper.
+accuracy and what found it, on the plan's own knots (more than the row's where its search
+planned on finer ones, as random 5's on 193). An existing file is kept unless ``--replace``
+is given and the new optimum is cheaper.
 
     python benchmarks/store_reference.py --problem random 20 --strategy-seed 3
     python benchmarks/store_reference.py --problem random 9 --strategy-seed 3
@@ -83,9 +84,9 @@ def read_knots(path: Path, problem, parser) -> tuple:
         parser.error(f"--knots {path}: {error}")
     p = problem.params
     nx, nu = 2 * p.n_links, len(p.actuated_joints)
-    if data.shape != (problem.knots, 1 + nx + nu):
+    if data.shape[0] < problem.knots or data.shape[1] != 1 + nx + nu:
         parser.error(f"--knots {path}: {data.shape[0]} knots of {data.shape[1]} columns, not "
-                     f"{problem.knots} of t, {nx} states and {nu} inputs (the row's)")
+                     f"{problem.knots} or more of t, {nx} states and {nu} inputs (the row's)")
     if abs(data[-1, 0] - problem.duration) > 1e-6 * problem.duration:
         parser.error(f"--knots {path}: ends at {data[-1, 0]:g} s, not at {problem.duration:g} s")
     return data[:, 0], data[:, 1:1 + nx], data[:, 1 + nx:]
@@ -129,11 +130,12 @@ def main(argv=None) -> int:
     if not cost < old and math.isfinite(old):
         print(f"# {path} holds {old:.3f}, no dearer than {cost:.3f}: kept", file=sys.stderr)
         return 1
+    knots = len(t)  # the plan's own: more than the problem's where its search needed them
     t, x, u = fine
-    step = (len(t) - 1) // (problem.knots - 1)
+    step = (len(t) - 1) // (knots - 1)
     rows = np.column_stack([t, x, u])[::step]
-    if step * (problem.knots - 1) != len(t) - 1 or len(rows) != problem.knots:
-        raise AssertionError("the fine grid is not a refinement of the problem's")
+    if step * (knots - 1) != len(t) - 1 or len(rows) != knots:
+        raise AssertionError("the fine grid is not a refinement of the plan's")
     np.savetxt(path, rows, delimiter=",", fmt="%.10g", comments="# ",
                header="\n".join(header(name, problem, cost, worst, len(t), step, found, how)))
     check = stored_cost(problem, name)

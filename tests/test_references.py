@@ -59,7 +59,8 @@ def test_every_stored_reference_is_read_by_its_own_row(path):
     assert quality.reference_path(name) == path
     data = np.loadtxt(path, delimiter=",")
     n, inputs = problem.params.n_links, len(problem.params.actuated_joints)
-    assert data.shape == (problem.knots, 1 + 2 * n + inputs)
+    assert data.shape[1] == 1 + 2 * n + inputs  # t, states, inputs
+    assert data.shape[0] >= problem.knots  # the plan's own knots, at least the row's
     assert data[0, 0] == 0.0 and data[-1, 0] == pytest.approx(problem.duration, rel=1e-9)
     assert np.all(np.abs(data[:, 2 * n + 1:]) <= np.asarray(problem.params.effort_limits) + 1e-6)
 
