@@ -57,6 +57,7 @@ import time
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import Executor, Future, ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 from pydrake.trajectories import PiecewisePolynomial
@@ -80,8 +81,8 @@ from .stages import (
 )
 from .transcription import HermiteSimpson, hermite_trajectories, input_scale
 
-__all__ = ["DEFAULT_STRATEGY", "PLAIN", "Strategy", "equidistribute", "knot_schedule",
-           "run_path", "seed_guesses", "usable_workers", "worker_pool"]
+__all__ = ["DEFAULT_STRATEGY", "PLAIN", "QUICK", "ByLinks", "Strategy", "equidistribute",
+           "knot_schedule", "run_path", "seed_guesses", "usable_workers", "worker_pool"]
 
 REFINERS = ("snopt", "ipopt", "nlopt")
 MAX_WORKERS = 64
@@ -119,6 +120,19 @@ MULTI_CONTINUATIONS = ((None, 1.0), (2.0, 1.0), (3.0, 1.0))
 
 DEFAULT_WARPS = ((-0.6, 1), (-0.3, 1), (0.3, 1), (0.6, 1), (-0.3, 2), (0.3, 2))
 """The retimings of :class:`Warp` tried from each optimum in local search (amount, waves)."""
+
+
+@dataclass(frozen=True)
+class ByLinks:
+    """A setting that depends on the chain's length: ``two`` for a chain of two links,
+    ``more`` for a longer one (e.g. ``Strategy(continuations=ByLinks(two=..., more=...))``)."""
+
+    two: Any
+    more: Any
+
+    def of(self, problem) -> Any:
+        """The value for ``problem``'s chain."""
+        return self.two if problem.params.n_links <= 2 else self.more
 
 
 def _valid_continuation(scales) -> bool:
@@ -217,7 +231,8 @@ class Strategy:
             which basin a path falls into depends on the limit it is first solved at, and most
             paths fail at one of them (measured, 2-link, 4 s: 3 of 10 starts complete from no
             limit, 8 of 10 from 3x; random acrobot 8: 102.8 from no limit, 32.6 from 2x;
-            docs/benchmarks.md).
+            docs/benchmarks.md). A :class:`ByLinks` gives 2-link chains and longer ones
+            their own.
         duration_continuation: (lo, hi): for a fixed duration T, every other pair of starts
             solves its first-scale stages with the duration free in [lo T, hi T], then the
             rest at T (measured, 2-link, 6 s: the free-duration search ends at 6 s on an
@@ -290,7 +305,7 @@ class Strategy:
     max_iterations: int = 1000
     tolerance: float = 1e-8
     refiner: str | None = None
-    continuations: tuple[tuple[float | None, ...], ...] | None = None
+    continuations: tuple[tuple[float | None, ...], ...] | ByLinks | None = None
     duration_continuation: tuple[float, float] | None = (0.5, 1.0)
     hold_longest: bool | None = None
     path: tuple | None = None
@@ -381,16 +396,10 @@ class Strategy:
                 and a != 0 for a in self.s_windings):
             raise ProblemError(f"Strategy.s_windings must be None or finite nonzero "
                                f"revolutions, got {self.s_windings!r}")
-        if self.continuations is not None:
-            if not self.continuations or not all(
-                    isinstance(path, tuple) and _valid_continuation(path)
-                    for path in self.continuations):
-                raise ProblemError("Strategy.continuations must be tuples of effort scales "
-                                   "(None: unlimited, else >= 1) each ending with 1.0, "
-                                   f"got {self.continuations!r}")
-            if len(set(self.continuations)) != len(self.continuations):
-                raise ProblemError(f"Strategy.continuations must differ from one another, "
-                                   f"got {self.continuations!r}")
+        by_links = isinstance(self.continuations, ByLinks)
+        for given in ((self.continuations.two, self.continuations.more) if by_links
+                      else (self.continuations,)):
+            _check_continuations(given)
         for name in ("pumping_starts", "local_lineages", "hold_longest"):
             if getattr(self, name) is not None and not isinstance(getattr(self, name), bool):
                 raise ProblemError(f"Strategy.{name} must be None, True or False, "
@@ -721,11 +730,28 @@ class Strategy:
 
 
 def _by_links(value, problem, two, more):
-    """``value`` where the strategy sets it, else the default rule: ``two`` for a chain of
-    two links, ``more`` for a longer one."""
+    """``value`` where the strategy sets it (a :class:`ByLinks`: its value for the chain),
+    else the default rule: ``two`` for a chain of two links, ``more`` for a longer one."""
+    if isinstance(value, ByLinks):
+        value = value.of(problem)
     if value is not None:
         return value
     return two if problem.params.n_links <= 2 else more
+
+
+def _check_continuations(given) -> None:
+    """Refuse :attr:`Strategy.continuations` (one chain length's) that are not None or
+    distinct tuples of effort scales each ending with 1.0."""
+    if given is None:
+        return
+    if not isinstance(given, tuple) or not given or not all(
+            isinstance(path, tuple) and _valid_continuation(path) for path in given):
+        raise ProblemError("Strategy.continuations must be tuples of effort scales "
+                           "(None: unlimited, else >= 1) each ending with 1.0, "
+                           f"got {given!r}")
+    if len(set(given)) != len(given):
+        raise ProblemError(f"Strategy.continuations must differ from one another, "
+                           f"got {given!r}")
 
 
 def _stage_names(stages) -> str:
@@ -750,10 +776,17 @@ def _stage_name(stage) -> str:
 DEFAULT_STRATEGY = Strategy()
 """The package's strategy with its default settings."""
 
-QUICK = Strategy(seed_starts=6, s_windings=(), continuations=((None, 1.0),), local_rounds=0,
+QUICK_CONTINUATIONS = ByLinks(two=((None, 1.0), (3.0, 1.0)), more=((None, 1.0),))
+"""The quick strategy's effort-limit continuations: for 2 links from no limit and from 3x the
+limits, for more from no limit. Measured (docs/benchmarks.md, stop 43): at 2 links from no
+limit alone the 6 s plan ends 7.4 % above its best known, from 3x alone two random acrobots
+lose their best plans (one its only one); both plan the 4 s and 6 s within 1 % in 1.1-1.8
+times the iterations. At 4 links both cost 1.9 times the iterations for 1.7 % less effort."""
+
+QUICK = Strategy(seed_starts=6, s_windings=(), continuations=QUICK_CONTINUATIONS, local_rounds=0,
                  rank_candidates=2, polish_candidates=1, pumping_starts=False, retry_rounds=1)
-"""Fewer starts, one effort-limit continuation, no local search, one retry round: a good plan
-sooner (or sooner told there is none), not the best one (``--quick``)."""
+"""Fewer starts, fewer effort-limit continuations (``QUICK_CONTINUATIONS``), no local search, one
+retry round: a good plan sooner (or sooner told there is none), not the best one (``--quick``)."""
 
 PLAIN = Strategy(use_seed=False, quadratic_cost=False, mesh_tolerance=None)
 """No strategy: stock ``DirectCollocation`` (its own ``AddRunningCost``), one solve at the

@@ -104,7 +104,8 @@ def test_swingup_result_json_fields(swingup_dir):
     assert result["params"]["masses_kg"] == [1.0, 1.0]
     assert result["params"]["torque_limit_Nm"] == [10.0]
     assert result["boundary_error"] < 1e-6
-    assert result["strategy"].startswith("6 starts x [Seed(11")  # --quick's, as it ran
+    assert result["strategy"].startswith(  # --quick's, as it ran
+        "6 starts x 2 effort-limit continuations x [Seed(11")
     assert not any("time budget" in note for note in result["notes"])
     calls = [s for s in result["stages"] if s["within_tolerance"] is None]  # not mesh summaries
     assert result["work"]["solver_calls"] == len(calls) >= 1

@@ -17,6 +17,7 @@ from drake_acrobot.stages import Final, Hop, Mesh, Refine, Seed, StageReport, St
 from drake_acrobot.strategy import (
     QUICK,
     RANK_RATIO,
+    ByLinks,
     Strategy,
     _stage_name,
     initial_guess,
@@ -516,8 +517,26 @@ def test_quick_is_a_smaller_strategy():
             problem, 0, strategy.starts_for(problem))))
 
     three = SwingUpProblem(default_params(3), knots=41)
-    assert paths(QUICK, PROBLEM) == 6 and paths(Strategy(), PROBLEM) == 24
+    assert paths(QUICK, PROBLEM) == 12 and paths(Strategy(), PROBLEM) == 24
+    assert QUICK.continuations_for(PROBLEM) == ((None, 1.0), (3.0, 1.0))
     assert paths(QUICK, three) < paths(Strategy(), three) and QUICK.local_rounds == 0
+    assert QUICK.continuations_for(three) == ((None, 1.0),)  # longer chains: from no limit
+
+
+def test_continuations_by_links_pick_the_chains_own():
+    two, more = ((2.0, 1.0),), ((None, 1.0), (3.0, 1.0))
+    strategy = Strategy(continuations=ByLinks(two, more))
+    three = SwingUpProblem(default_params(3), knots=41)
+    assert strategy.continuations_for(PROBLEM) == two
+    assert strategy.continuations_for(three) == more
+    # None for one length keeps that length's default rule
+    assert Strategy(continuations=ByLinks(None, more)).continuations_for(PROBLEM) == \
+        Strategy().continuations_for(PROBLEM)
+    assert Strategy(continuations=ByLinks(two, None)).continuations_for(three) == \
+        Strategy().continuations_for(three)
+    labels = [s.label for s in strategy.with_continuations(three, [Strategy().starts(
+        three, 0, 1)[0]])]
+    assert len(labels) == 2 and len(set(labels)) == 2
 
 
 @pytest.mark.parametrize("kwargs, words", [
@@ -534,6 +553,8 @@ def test_quick_is_a_smaller_strategy():
     (dict(continuations=((0.5, 1.0),)), "continuations"), (dict(continuations=()), "continu"),
     (dict(continuations=(None, 1.0)), "tuples of effort scales"),
     (dict(continuations=((None, 1.0), (None, 1.0))), "differ"), (dict(windings=()), "windings"),
+    (dict(continuations=ByLinks(((None, 1.0),), ((None, 2.0),))), "ending with 1.0"),
+    (dict(continuations=ByLinks([(None, 1.0)], None)), "tuples of effort scales"),
     (dict(windings=(0, True)), "windings"), (dict(seed_starts=2.0), "seed_starts"),
     (dict(elbow_windings=(1.5,)), "elbow_windings"), (dict(s_windings=(0,)), "s_windings"),
     (dict(s_windings=(float("nan"),)), "s_windings"), (dict(s_windings=(True,)), "s_windings"),
