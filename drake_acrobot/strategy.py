@@ -205,8 +205,8 @@ class Strategy:
             retiming the ``local_optima`` (None: :meth:`local_optima_for`) cheapest optima not
             retimed yet by every ``warps``
             entry (amount, waves); a round that finds nothing ``LOCAL_GAIN`` cheaper ends it
-            (0: no local search); with ``local_lineages`` (None:
-            :meth:`follows_lineages`), a round's origins descend from
+            (0: no local search; a :class:`ByLinks`: per chain length); with
+            ``local_lineages`` (None: :meth:`follows_lineages`), a round's origins descend from
             different starts (:func:`local_origins`), the ranking mesh's places go round
             them, and each lineage goes on to another round only while the last made it
             ``LOCAL_GAIN`` cheaper (so that a start whose first optimum is dear but whose
@@ -312,7 +312,7 @@ class Strategy:
     retry_starts: int = 10
     retry_rounds: int = 3
     retry_at_limits: bool = True
-    local_rounds: int = 2
+    local_rounds: int | ByLinks = 2
     local_optima: int | None = None
     local_lineages: bool | None = None
     warps: tuple[tuple[float, int], ...] = DEFAULT_WARPS
@@ -352,7 +352,9 @@ class Strategy:
             value = getattr(self, name)
             if name == "local_optima" and value is None:
                 continue
-            if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+            given = ((value.two, value.more) if name == "local_rounds"
+                     and isinstance(value, ByLinks) else (value,))
+            if any(isinstance(v, bool) or not isinstance(v, int) or v < 0 for v in given):
                 raise ProblemError(f"Strategy.{name} must be an integer >= 0, got {value!r}")
         if self.mesh_tolerance is not None and not (
                 isinstance(self.mesh_tolerance, int | float)
@@ -469,6 +471,11 @@ class Strategy:
         """``local_optima``, or by default 2 for 2 links and 3 for more (the pumping starts'
         two lineages and the one a perturbed start descends from)."""
         return _by_links(self.local_optima, problem, 2, 3)
+
+    def local_rounds_for(self, problem) -> int:
+        """``local_rounds``, or a :class:`ByLinks`'s for the chain."""
+        rounds = self.local_rounds
+        return rounds.of(problem) if isinstance(rounds, ByLinks) else rounds
 
     def continuations_for(self, problem) -> tuple[tuple[float | None, ...], ...]:
         """``continuations``, or by default: for 2 links, from no limit, from 2x and from 3x
@@ -687,7 +694,7 @@ class Strategy:
                 f"[{_stage_names(self.search_path(problem))}]; {self._describe_direct(problem)}the "
                 f"promising (up to {self.rank_candidates_for(problem)}, within "
                 f"{RANK_RATIO:g} x the cheapest) x [{_stage_names(self.rank_path())}]; "
-                f"local search {self.local_rounds} "
+                f"local search {self.local_rounds_for(problem)} "
                 f"round(s) x {self.local_optima_for(problem)} optima"
                 f"{' (one per start)' if self.follows_lineages(problem) else ''} x "
                 f"{len(self.warps)} retimings x "
@@ -783,10 +790,14 @@ limit alone the 6 s plan ends 7.4 % above its best known, from 3x alone two rand
 lose their best plans (one its only one); both plan the 4 s and 6 s within 1 % in 1.1-1.8
 times the iterations. At 4 links both cost 1.9 times the iterations for 1.7 % less effort."""
 
-QUICK = Strategy(seed_starts=6, s_windings=(), continuations=QUICK_CONTINUATIONS, local_rounds=0,
-                 rank_candidates=2, polish_candidates=1, pumping_starts=False, retry_rounds=1)
-"""Fewer starts, fewer effort-limit continuations (``QUICK_CONTINUATIONS``), no local search, one
-retry round: a good plan sooner (or sooner told there is none), not the best one (``--quick``)."""
+QUICK = Strategy(seed_starts=6, s_windings=(), continuations=QUICK_CONTINUATIONS,
+                 local_rounds=ByLinks(two=2, more=0), rank_candidates=2, polish_candidates=1,
+                 pumping_starts=False, retry_rounds=1)
+"""Fewer starts, fewer effort-limit continuations (``QUICK_CONTINUATIONS``), local search at 2
+links only, one retry round: a good plan sooner (or sooner told there is none), not always the
+best one (``--quick``). Measured (docs/benchmarks.md, stop 43): at 2 links its two rounds of
+local search take the note's three rows and 12 of 16 random acrobots within 1 % of their best
+known (without them 2 of 3 and 6 of 16), in about half the default's iterations."""
 
 PLAIN = Strategy(use_seed=False, quadratic_cost=False, mesh_tolerance=None)
 """No strategy: stock ``DirectCollocation`` (its own ``AddRunningCost``), one solve at the
@@ -1277,7 +1288,7 @@ def search(problem, strategy: Strategy, refiner: str, pool: Executor,
             return distinct([c for c in ranked if is_direct(c.label) == direct])
 
         improving: set[str] | None = None  # with lineages: those the last round made cheaper
-        for round_ in range(strategy.local_rounds):
+        for round_ in range(strategy.local_rounds_for(problem)):
             mine = own()
             if not mine:
                 break

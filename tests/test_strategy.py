@@ -314,6 +314,19 @@ def test_local_search_retimes_the_cheapest_and_keeps_a_cheaper_find(monkeypatch)
     assert all(c[2] == 41 and c[5] for c in script.calls if "warped" in c[0])
 
 
+@pytest.mark.parametrize("rounds, warped", [(ByLinks(two=1, more=0), 4),
+                                             (ByLinks(two=0, more=3), 0)])
+def test_local_rounds_by_links_run_the_chains_own(monkeypatch, rounds, warped):
+    table = {1: full_path(70.0), 2: full_path(80.0)}
+    script = Script(monkeypatch, lambda label, stage, knots, limited: 90.0 if "warped" in label
+                    else by_start(table)(label, stage, knots, limited))
+    plan_swingup(PROBLEM, solver="snopt", strategy=Strategy(
+        seed_starts=2, local_rounds=rounds, local_optima=2, warps=((-0.3, 1), (0.3, 1)),
+        **SCRIPTED))
+    # one round of 2 optima x 2 retimings at 2 links, none where only longer chains search
+    assert len([c for c in script.calls if "warped" in c[0] and c[1] == "refine"]) == warped
+
+
 def test_local_search_by_lineage_takes_one_origin_per_start():
     from types import SimpleNamespace
 
@@ -519,8 +532,10 @@ def test_quick_is_a_smaller_strategy():
     three = SwingUpProblem(default_params(3), knots=41)
     assert paths(QUICK, PROBLEM) == 12 and paths(Strategy(), PROBLEM) == 24
     assert QUICK.continuations_for(PROBLEM) == ((None, 1.0), (3.0, 1.0))
-    assert paths(QUICK, three) < paths(Strategy(), three) and QUICK.local_rounds == 0
+    assert paths(QUICK, three) < paths(Strategy(), three)
     assert QUICK.continuations_for(three) == ((None, 1.0),)  # longer chains: from no limit
+    assert QUICK.local_rounds_for(PROBLEM) == 2 and QUICK.local_rounds_for(three) == 0
+    assert "local search 0 round(s)" in QUICK.describe(three)
 
 
 def test_continuations_by_links_pick_the_chains_own():
@@ -555,6 +570,8 @@ def test_continuations_by_links_pick_the_chains_own():
     (dict(continuations=((None, 1.0), (None, 1.0))), "differ"), (dict(windings=()), "windings"),
     (dict(continuations=ByLinks(((None, 1.0),), ((None, 2.0),))), "ending with 1.0"),
     (dict(continuations=ByLinks([(None, 1.0)], None)), "tuples of effort scales"),
+    (dict(local_rounds=ByLinks(2, -1)), "local_rounds"),
+    (dict(local_rounds=ByLinks(None, 0)), "local_rounds"),
     (dict(windings=(0, True)), "windings"), (dict(seed_starts=2.0), "seed_starts"),
     (dict(elbow_windings=(1.5,)), "elbow_windings"), (dict(s_windings=(0,)), "s_windings"),
     (dict(s_windings=(float("nan"),)), "s_windings"), (dict(s_windings=(True,)), "s_windings"),
