@@ -135,6 +135,16 @@ class ByLinks:
         return self.two if problem.params.n_links <= 2 else self.more
 
 
+def _for_chain(value, problem) -> Any:
+    """``value``, or a :class:`ByLinks`'s for ``problem``'s chain."""
+    return value.of(problem) if isinstance(value, ByLinks) else value
+
+
+def _members(value) -> tuple:
+    """The values a setting holds: a :class:`ByLinks`'s two, else the value itself."""
+    return (value.two, value.more) if isinstance(value, ByLinks) else (value,)
+
+
 def _valid_continuation(scales) -> bool:
     """Effort scales (None: unlimited, else a number >= 1) ending with 1.0."""
     return bool(scales) and scales[-1] == 1.0 and all(
@@ -352,8 +362,7 @@ class Strategy:
             value = getattr(self, name)
             if name == "local_optima" and value is None:
                 continue
-            given = ((value.two, value.more) if name == "local_rounds"
-                     and isinstance(value, ByLinks) else (value,))
+            given = _members(value) if name == "local_rounds" else (value,)
             if any(isinstance(v, bool) or not isinstance(v, int) or v < 0 for v in given):
                 raise ProblemError(f"Strategy.{name} must be an integer >= 0, got {value!r}")
         if self.mesh_tolerance is not None and not (
@@ -398,9 +407,7 @@ class Strategy:
                 and a != 0 for a in self.s_windings):
             raise ProblemError(f"Strategy.s_windings must be None or finite nonzero "
                                f"revolutions, got {self.s_windings!r}")
-        by_links = isinstance(self.continuations, ByLinks)
-        for given in ((self.continuations.two, self.continuations.more) if by_links
-                      else (self.continuations,)):
+        for given in _members(self.continuations):
             _check_continuations(given)
         for name in ("pumping_starts", "local_lineages", "hold_longest"):
             if getattr(self, name) is not None and not isinstance(getattr(self, name), bool):
@@ -474,8 +481,7 @@ class Strategy:
 
     def local_rounds_for(self, problem) -> int:
         """``local_rounds``, or a :class:`ByLinks`'s for the chain."""
-        rounds = self.local_rounds
-        return rounds.of(problem) if isinstance(rounds, ByLinks) else rounds
+        return _for_chain(self.local_rounds, problem)
 
     def continuations_for(self, problem) -> tuple[tuple[float | None, ...], ...]:
         """``continuations``, or by default: for 2 links, from no limit, from 2x and from 3x
@@ -739,8 +745,7 @@ class Strategy:
 def _by_links(value, problem, two, more):
     """``value`` where the strategy sets it (a :class:`ByLinks`: its value for the chain),
     else the default rule: ``two`` for a chain of two links, ``more`` for a longer one."""
-    if isinstance(value, ByLinks):
-        value = value.of(problem)
+    value = _for_chain(value, problem)
     if value is not None:
         return value
     return two if problem.params.n_links <= 2 else more
@@ -797,7 +802,7 @@ QUICK = Strategy(seed_starts=6, s_windings=(), continuations=QUICK_CONTINUATIONS
 links only, one retry round: a good plan sooner (or sooner told there is none), not always the
 best one (``--quick``). Measured (docs/benchmarks.md, stop 43): at 2 links its two rounds of
 local search take the note's three rows and 12 of 16 random acrobots within 1 % of their best
-known (without them 2 of 3 and 6 of 16), in about half the default's iterations."""
+known (without them 2 of 3 and 6 of 16), in half to two thirds of the default's iterations."""
 
 PLAIN = Strategy(use_seed=False, quadratic_cost=False, mesh_tolerance=None)
 """No strategy: stock ``DirectCollocation`` (its own ``AddRunningCost``), one solve at the
