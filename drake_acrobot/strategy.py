@@ -802,7 +802,9 @@ QUICK = Strategy(seed_starts=6, s_windings=(), continuations=QUICK_CONTINUATIONS
 links only, one retry round: a good plan sooner (or sooner told there is none), not always the
 best one (``--quick``). Measured (docs/benchmarks.md, stop 43): at 2 links its two rounds of
 local search take the note's three rows and 12 of 16 random acrobots within 1 % of their best
-known (without them 2 of 3 and 6 of 16), in half to two thirds of the default's iterations."""
+known (without them 2 of 3 and 6 of 16), in half to two thirds of the default's iterations;
+at 3 links its plans cost about twice the best known (stop 44), where the default's are within
+1-5 %."""
 
 PLAIN = Strategy(use_seed=False, quadratic_cost=False, mesh_tolerance=None)
 """No strategy: stock ``DirectCollocation`` (its own ``AddRunningCost``), one solve at the
