@@ -471,8 +471,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="processes for the multi-start (default: one per core)")
     p.add_argument("--quick", action="store_true",
                    help="fewer starts, local search at 2 links only: a good plan sooner, not "
-                        "always the best one (2-link at 4 s: about 5 s instead of 10-15 s; at 3 "
-                        "links its plans cost about twice the default's)")
+                        "always the best one (2-link at 4 s: about 5 s instead of 10-15 s; with 3 "
+                        "or 4 links its plans cost 1.6-2.1 times the default's)")
     p.add_argument("--starts", type=int,
                    help="a deeper search: this many starts on the first elbow (the straight line "
                         "and its perturbations, every other one turning the elbow a revolution), "

@@ -803,8 +803,7 @@ links only, one retry round: a good plan sooner (or sooner told there is none), 
 best one (``--quick``). Measured (docs/benchmarks.md, stop 43): at 2 links its two rounds of
 local search take the note's three rows and 12 of 16 random acrobots within 1 % of their best
 known (without them 2 of 3 and 6 of 16), in half to two thirds of the default's iterations;
-at 3 links its plans cost about twice the best known (stop 44), where the default's are within
-1-5 %."""
+with 3 and 4 links its plans cost 1.6-2.1 times the default's (stop 44)."""
 
 PLAIN = Strategy(use_seed=False, quadratic_cost=False, mesh_tolerance=None)
 """No strategy: stock ``DirectCollocation`` (its own ``AddRunningCost``), one solve at the
