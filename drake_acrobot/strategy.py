@@ -746,9 +746,7 @@ def _by_links(value, problem, two, more):
     """``value`` where the strategy sets it (a :class:`ByLinks`: its value for the chain),
     else the default rule: ``two`` for a chain of two links, ``more`` for a longer one."""
     value = _for_chain(value, problem)
-    if value is not None:
-        return value
-    return two if problem.params.n_links <= 2 else more
+    return ByLinks(two, more).of(problem) if value is None else value
 
 
 def _check_continuations(given) -> None:
