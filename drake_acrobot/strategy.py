@@ -211,6 +211,12 @@ class Strategy:
             (docs/benchmarks.md, random acrobot 20: its unlimited optima need up to 7 times its
             7.1 N*m, and every first-round step from them to the limit ran out of iterations;
             seeded at the limit, 4 of 20 starts complete).
+        triage: the first round's paths in two halves: every path's stages on grids coarser
+            than the problem's, then only the ``triage`` cheapest of each effort-limit
+            continuation (by their cost there; ties: the earlier) go on to the problem's grid,
+            and the next ``triage`` of each while none of those completes (so a round plans
+            whenever it would without triage); 0: every path goes on; None:
+            :meth:`triage_for`. Declared paths (``path``) and the direct starts are not split.
         local_rounds, local_optima, warps: local search: up to ``local_rounds`` rounds, each
             retiming the ``local_optima`` (None: :meth:`local_optima_for`) cheapest optima not
             retimed yet by every ``warps``
@@ -322,6 +328,7 @@ class Strategy:
     retry_starts: int = 10
     retry_rounds: int = 3
     retry_at_limits: bool = True
+    triage: int | ByLinks | None = None
     local_rounds: int | ByLinks = 2
     local_optima: int | None = None
     local_lineages: bool | None = None
@@ -365,6 +372,10 @@ class Strategy:
             given = _members(value) if name == "local_rounds" else (value,)
             if any(isinstance(v, bool) or not isinstance(v, int) or v < 0 for v in given):
                 raise ProblemError(f"Strategy.{name} must be an integer >= 0, got {value!r}")
+        if any(v is not None and (isinstance(v, bool) or not isinstance(v, int) or v < 0)
+               for v in _members(self.triage)):
+            raise ProblemError(f"Strategy.triage must be None or an integer >= 0 (a ByLinks: "
+                               f"each), got {self.triage!r}")
         if self.mesh_tolerance is not None and not (
                 isinstance(self.mesh_tolerance, int | float)
                 and math.isfinite(self.mesh_tolerance) and self.mesh_tolerance > 0):
@@ -478,6 +489,27 @@ class Strategy:
         """``local_optima``, or by default 2 for 2 links and 3 for more (the pumping starts'
         two lineages and the one a perturbed start descends from)."""
         return _by_links(self.local_optima, problem, 2, 3)
+
+    def triage_for(self, problem) -> int:
+        """``triage``, or by default 4 for 2 links and 8 for more (the places of the ranking
+        mesh, :meth:`rank_candidates_for`'s defaults); 0: none. Measured (docs/benchmarks.md,
+        stop 45): the start of every default plan's optimum ranks at most 3rd (2 links) and
+        5th (5 links) in its continuation on the grid before the problem's; with triage every
+        plan of the quality table is the same, in 0.65-0.80 of the wall time with 3 links
+        and about the same with 2."""
+        return _by_links(self.triage, problem, 4, 8)
+
+    def split_path(self, problem, start: Start) -> tuple[tuple, tuple]:
+        """``start``'s search path (:meth:`search_path`) as its stages on grids coarser than
+        the problem's and the rest, where :meth:`triage_for` splits it; else the whole path
+        and nothing."""
+        path = self.search_path(problem, start)
+        if not self.triage_for(problem) or self.path is not None or start.direct:
+            return path, ()
+        cut = 0
+        while cut < len(path) and (path[cut].knots or problem.knots) < problem.knots:
+            cut += 1
+        return (path[:cut], path[cut:]) if cut else (path, ())
 
     def local_rounds_for(self, problem) -> int:
         """``local_rounds``, or a :class:`ByLinks`'s for the chain."""
@@ -697,7 +729,8 @@ class Strategy:
         paths = len(self.with_continuations(problem, [Start(0)]))
         limits = f" x {paths} effort-limit continuations" if paths > 1 else ""
         return (f"{self.starts_for(problem)} starts{limits} x "
-                f"[{_stage_names(self.search_path(problem))}]; {self._describe_direct(problem)}the "
+                f"[{_stage_names(self.search_path(problem))}]{self._describe_triage(problem)}; "
+                f"{self._describe_direct(problem)}the "
                 f"promising (up to {self.rank_candidates_for(problem)}, within "
                 f"{RANK_RATIO:g} x the cheapest) x [{_stage_names(self.rank_path())}]; "
                 f"local search {self.local_rounds_for(problem)} "
@@ -710,6 +743,13 @@ class Strategy:
                 f"the cheapest -> "
                 f"[{_stage_names(self.polish_path())}]"
                 f"{self._describe_scale(problem)}")
+
+    def _describe_triage(self, problem) -> str:
+        head, tail = self.split_path(problem, Start(0))
+        if not tail:
+            return ""
+        return (f", the {self.triage_for(problem)} cheapest of each continuation after "
+                f"{_stage_name(head[-1])} going on")
 
     def _describe_direct(self, problem) -> str:
         if not self.direct_starts:
@@ -1241,8 +1281,12 @@ def search(problem, strategy: Strategy, refiner: str, pool: Executor,
 
     def run(jobs, labels) -> list[Candidate]:
         """Run path jobs; return the complete ones, then rank the promising among them."""
+        return take(labels, run_tasks(pool, jobs, say))
+
+    def take(labels, results) -> list[Candidate]:
+        """Keep paths' reports; return the complete ones, then rank the promising among them."""
         complete = []
-        for label, result in zip(labels, run_tasks(pool, jobs, say), strict=True):
+        for label, result in zip(labels, results, strict=True):
             reports.extend(result)
             if _complete(result, problem.knots):
                 complete.append(Candidate(label, len(ranked) + len(complete), result))
@@ -1264,8 +1308,8 @@ def search(problem, strategy: Strategy, refiner: str, pool: Executor,
     starts = strategy.starts(problem, 0, strategy.starts_for(problem))
     paths = strategy.with_continuations(problem, starts)
     first_round = paths + strategy.direct()
-    complete = run([(problem, s, strategy.search_path(problem, s), strategy, refiner, None)
-                    for s in first_round], [s.label for s in first_round])
+    complete = take([s.label for s in first_round],
+                    _triaged(problem, strategy, refiner, pool, first_round, say))
     retries = 0
     while not complete and strategy.retry_starts > 0 and retries < strategy.retry_rounds:
         first = retries == 0  # it also re-runs the first round's capped seeds and starts
@@ -1342,6 +1386,37 @@ def search(problem, strategy: Strategy, refiner: str, pool: Executor,
               _budget_rounds(problem, strategy, refiner, begin, run, retime, hop, ranked, say,
                              max(1, retries)))
     return SearchResult(tuple(reports), tuple(ranked), rounds)
+
+
+def _triaged(problem, strategy: Strategy, refiner: str, pool: Executor,
+             starts: Sequence[Start], say) -> list[tuple[StageReport, ...]]:
+    """Every start's path (:meth:`Strategy.split_path`): the first halves, then the second
+    halves of the :meth:`Strategy.triage_for` cheapest first halves of each effort-limit
+    continuation, and of the next as many while none completes. Returns each start's
+    reports, in order (a path not carried on ends with its first half)."""
+    halves = [strategy.split_path(problem, s) for s in starts]
+    results = run_tasks(pool, [(problem, s, head, strategy, refiner, None)
+                               for s, (head, _) in zip(starts, halves, strict=True)], say)
+    keep = strategy.triage_for(problem)
+    waiting: dict = {}  # continuation -> the starts whose first halves may go on, cheapest first
+    for k, (s, (head, tail)) in enumerate(zip(starts, halves, strict=True)):
+        if tail and len(results[k]) == len(head) and results[k][-1].success:
+            waiting.setdefault(s.continuation, []).append(k)
+    for queue in waiting.values():
+        queue.sort(key=lambda k: (results[k][-1].cost, k))
+    while waiting:
+        batch = sorted(k for queue in waiting.values() for k in queue[:keep])
+        waiting = {c: queue[keep:] for c, queue in waiting.items() if queue[keep:]}
+        if say is not None:
+            say(f"triage: {len(batch)} paths go on to {problem.knots} knots"
+                f"{f', {sum(map(len, waiting.values()))} wait' if waiting else ''}")
+        tails = run_tasks(pool, [(problem, (results[k][-1].samples, None, starts[k].label),
+                                  halves[k][1], strategy, refiner, None) for k in batch], say)
+        for k, tail in zip(batch, tails, strict=True):
+            results[k] = results[k] + tail
+        if any(_complete(results[k], problem.knots) for k in batch):
+            break
+    return results
 
 
 def _now() -> float:

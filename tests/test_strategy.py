@@ -282,6 +282,54 @@ def test_every_start_runs_once_per_effort_limit_continuation(monkeypatch):
     assert plan.success and plan.optima[0]["found_by"] == "start 2, limits x2 -> x1"
 
 
+def costs_at_21(table):
+    """Full paths (:func:`full_path`, on the limits 50 + start) whose 21-knot solves cost
+    ``table[start]``."""
+    return {k: {**full_path(50.0 + k), ("refine", 21, False): c} for k, c in table.items()}
+
+
+def test_triage_carries_on_only_the_cheapest_first_halves(monkeypatch):
+    script = Script(monkeypatch, by_start(costs_at_21({1: 40.0, 2: 10.0, 3: 30.0, 4: 20.0})))
+    plan = plan_swingup(PROBLEM, solver="snopt", strategy=Strategy(
+        seed_starts=4, triage=2, local_rounds=0, **SCRIPTED))
+    stages = [(c[0], c[1], c[2]) for c in script.calls if c[1] != "final"]
+    on_41 = [label for label, stage, knots in stages if knots == 41]
+    assert on_41 == ["start 2", "start 2", "start 4", "start 4"]  # no limit, then the limits
+    first_41 = next(k for k, (_, _, knots) in enumerate(stages) if knots == 41)
+    assert all(knots < 41 for _, _, knots in stages[:first_41])  # every first half first
+    assert len(stages[:first_41]) == 8
+    assert plan.success and [o["found_by"] for o in plan.optima] == ["start 2", "start 4"]
+    off = Strategy(triage=0)
+    assert off.split_path(PROBLEM, Start(1)) == (off.search_path(PROBLEM), ())
+    three = SwingUpProblem(default_params(3), knots=41)
+    assert Strategy().triage_for(PROBLEM) == 4 and Strategy().triage_for(three) == 8
+
+
+def test_triage_goes_on_with_the_next_while_none_completes(monkeypatch):
+    table = costs_at_21({1: 40.0, 2: 10.0, 3: 30.0, 4: 20.0})
+    table[2][("refine", 41, True)] = None  # the cheapest first half fails on the limits
+    table[4][("refine", 41, False)] = None
+    script = Script(monkeypatch, by_start(table))
+    plan = plan_swingup(PROBLEM, solver="snopt", strategy=Strategy(
+        seed_starts=4, triage=1, local_rounds=0, retry_starts=0, **SCRIPTED))
+    assert [c[0] for c in script.calls if c[2] == 41 and c[1] == "refine"] == [
+        "start 2", "start 2", "start 4", "start 3", "start 3"]  # start 1 never goes on
+    assert plan.success and [o["found_by"] for o in plan.optima] == ["start 3"]
+
+
+def test_triage_keeps_its_count_in_every_effort_limit_continuation(monkeypatch):
+    def rule(label, stage, knots, limited):
+        number = int(label.split()[1].rstrip(","))
+        return float(number if stage == "refine" and knots == 21 else 50 + number)
+
+    script = Script(monkeypatch, rule)
+    plan_swingup(PROBLEM, solver="snopt", strategy=Strategy(
+        seed_starts=3, triage=ByLinks(two=1, more=None), local_rounds=0,
+        **{**SCRIPTED, "continuations": ((None, 1.0), (2.0, 1.0))}))
+    assert sorted({c[0] for c in script.calls if c[2] == 41}) == [
+        "start 1", "start 1, limits x2 -> x1"]
+
+
 def test_a_chain_without_effort_limits_runs_each_start_once(monkeypatch):
     script = Script(monkeypatch, lambda label, stage, knots, limited: 40.0)
     free = SwingUpProblem(default_params(2, torque_limit=None), knots=41, duration=4.0)
@@ -583,6 +631,8 @@ def test_continuations_by_links_pick_the_chains_own():
     (dict(budget_s="60"), "budget_s"), (dict(budget_starts=0), "budget_starts"),
     (dict(direct_starts=-1), "direct_starts"), (dict(direct_starts=2.0), "direct_starts"),
     (dict(direct_starts=True), "direct_starts"),
+    (dict(triage=-1), "triage"), (dict(triage=True), "triage"), (dict(triage=2.0), "triage"),
+    (dict(triage=ByLinks(4, -1)), "triage"),
 ])
 def test_bad_strategies(kwargs, words):
     with pytest.raises(ProblemError, match=words):
