@@ -14,8 +14,11 @@ strategy, every step of it data (:mod:`drake_acrobot.stages`):
    each solve on
    :mod:`drake_acrobot.transcription` warm-started from the last. Paths are independent
    tasks for an executor: a process pool by default, any ``concurrent.futures.Executor`` the
-   caller passes (a Dask client's runs them on a cluster). If none completes, rounds of more
-   starts run (``Strategy.retry_rounds``, until one completes a path), with a longer seed
+   caller passes (a Dask client's runs them on a cluster). The first round runs in two
+   halves (``Strategy.triage``): every path up to the grid before the problem's, then only
+   the cheapest few of each continuation go on, more while none completes. If none
+   completes, rounds of more starts run (``Strategy.retry_rounds``, until one completes a
+   path), with a longer seed
    budget, every start also solved at the chain's own effort limits from the seed on (the
    step from an unlimited optimum down to a tight limit is what fails most); the first
    retry round also starts from the pumping rollouts where the first round had none.
@@ -495,7 +498,7 @@ class Strategy:
         mesh, :meth:`rank_candidates_for`'s defaults); 0: none. Measured (docs/benchmarks.md,
         stop 45): the start of every default plan's optimum ranks at most 3rd (2 links) and
         5th (5 links) in its continuation on the grid before the problem's; with triage every
-        plan of the quality table is the same, in 0.65-0.80 of the wall time with 3 links
+        plan of the quality table is the same, in 0.65-0.81 of the wall time with 3 links
         and about the same with 2."""
         return _by_links(self.triage, problem, 4, 8)
 
@@ -579,9 +582,9 @@ class Strategy:
         Refine per grid of :func:`knot_schedule`, at the first effort-limit scale of the
         start's continuation (the strategy's first unless the start has its own; the limits
         themselves for a start ``at_limits``), then a Refine on the problem's grid at each
-        further scale (skipped for a chain without limits), then the Mesh (unless
-        ``mesh_tolerance`` is None). A direct start's: one Seed on the problem's grid at the
-        chain's limits (:attr:`direct_starts`)."""
+        further scale (skipped for a chain without limits; the ranking mesh is
+        :meth:`rank_path`). A direct start's: one Seed on the problem's grid at the chain's
+        limits (:attr:`direct_starts`)."""
         if start is not None and start.direct:
             return (Seed(problem.knots, "ipopt", DIRECT_MAX_ITERATIONS, self.tolerance, 1.0),)
         if self.path is not None:
