@@ -496,8 +496,8 @@ class Strategy:
     def triage_for(self, problem) -> int:
         """``triage``, or by default 4 for 2 links and 8 for more (the places of the ranking
         mesh, :meth:`rank_candidates_for`'s defaults); 0: none. Measured (docs/benchmarks.md,
-        stop 45): the start of every default plan's optimum ranks at most 3rd (2 links) and
-        5th (5 links) in its continuation on the grid before the problem's; with triage every
+        stop 45): the start of every default plan's optimum ranks at most 2nd (2 and 3 links)
+        and 5th (5 links) in its continuation on the grid before the problem's; with triage every
         plan of the quality table is the same, in 0.65-0.81 of the wall time with 3 links
         and about the same with 2."""
         return _by_links(self.triage, problem, 4, 8)
