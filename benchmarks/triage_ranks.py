@@ -40,9 +40,7 @@ def first_round_paths(reports) -> OrderedDict:
     """Each start path's solver reports in order (no retimings, hops or mesh summaries)."""
     paths: OrderedDict = OrderedDict()
     for r in reports:
-        if r.start is None or r.within_tolerance is not None:
-            continue
-        if " warped " in r.start or " hop " in r.start:
+        if r.start is None or r.within_tolerance is not None or lineage(r.start) != r.start:
             continue
         paths.setdefault(r.start, []).append(r)
     return paths
