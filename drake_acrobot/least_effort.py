@@ -206,5 +206,5 @@ def _solve(problem, knots, weight, guess, label, solver, max_iterations, toleran
     begin = time.perf_counter()
     out = solve_program(program.prog, solver, max_iterations=max_iterations,
                         tolerance=tolerance, warm_start=warm_start)
-    return StageReport.of("least-effort", label, knots, solver, "numpy", out,
+    return StageReport.of("least-effort", label, knots, solver, program.collocation, out,
                           time.perf_counter() - begin, samples=program.samples(out.result))

@@ -82,7 +82,13 @@ from .stages import (
     Warp,
     add_sine_modes,
 )
-from .transcription import HermiteSimpson, hermite_trajectories, input_scale
+from .transcription import (
+    COLLOCATIONS,
+    HermiteSimpson,
+    acrobot_plant,
+    hermite_trajectories,
+    input_scale,
+)
 
 __all__ = ["DEFAULT_STRATEGY", "PLAIN", "QUICK", "ByLinks", "Strategy", "equidistribute",
            "knot_schedule", "run_path", "seed_guesses", "usable_workers", "worker_pool"]
@@ -286,6 +292,12 @@ class Strategy:
         workers: processes; None: one per available core; 1: all in this process.
         use_seed: False: no strategy, one solve from the straight line (``PLAIN``).
         quadratic_cost: fixed duration: the plant's effort cost as plain quadratics.
+        collocation: how the transcription states its defects
+            (:data:`~drake_acrobot.transcription.COLLOCATIONS`): ``"auto"``, Drake's C++
+            ``DirectCollocationConstraint`` on its ``AcrobotPlant`` where that plant is the
+            chain's own model and the inputs are unscaled (measured, docs/benchmarks.md, stop
+            46: the 2-link plans in about 0.7 of the solver time), else the NumPy blocks;
+            ``"numpy"``: the NumPy blocks always.
         scale_inputs: the NumPy transcription's inputs scaled where their columns of the
             collocation Jacobian outweigh the states' (:func:`~drake_acrobot.transcription.
             input_scale`; measured, docs/benchmarks.md, stop 37: the DFKI acrobot's plan in
@@ -351,6 +363,7 @@ class Strategy:
     workers: int | None = None
     use_seed: bool = True
     quadratic_cost: bool = True
+    collocation: str = "auto"
     scale_inputs: bool = True
     least_effort_starts: int = 6
     reject_miss: float | None = DEFAULT_REJECT_MISS
@@ -403,6 +416,9 @@ class Strategy:
             if not isinstance(getattr(self, name), bool):
                 raise ProblemError(f"Strategy.{name} must be True or False, "
                                    f"got {getattr(self, name)!r}")
+        if self.collocation not in COLLOCATIONS:
+            raise ProblemError(f"Strategy.collocation must be one of {', '.join(COLLOCATIONS)}, "
+                               f"got {self.collocation!r}")
         if self.refiner is not None and self.refiner not in REFINERS:
             raise ProblemError(f"Strategy.refiner must be None or one of {', '.join(REFINERS)}, "
                                f"got {self.refiner!r}")
@@ -745,7 +761,19 @@ class Strategy:
                 f"{self._describe_budget()}"
                 f"the cheapest -> "
                 f"[{_stage_names(self.polish_path())}]"
-                f"{self._describe_scale(problem)}")
+                f"{self._describe_scale(problem)}{self._describe_collocation(problem)}")
+
+    def _describe_collocation(self, problem) -> str:
+        if self.uses_acrobot_plant(problem):
+            return "; the defects in C++ (DirectCollocationConstraint on Drake's AcrobotPlant)"
+        return ""
+
+    def uses_acrobot_plant(self, problem) -> bool:
+        """Whether the transcription's defects are Drake's C++ ``DirectCollocationConstraint``
+        on its ``AcrobotPlant`` (``collocation`` "auto", the plant the chain's own model and
+        the inputs unscaled)."""
+        return (self.collocation == "auto" and self.input_scale_for(problem) == 1.0
+                and acrobot_plant(problem.params) is not None)
 
     def _describe_triage(self, problem) -> str:
         head, tail = self.split_path(problem, Start(0))
@@ -949,21 +977,22 @@ def run_path(problem, begin, stages: Sequence, strategy: Strategy, refiner: str,
 
 
 def _solve(problem, knots, guess, solver, max_iterations, tolerance, stage, label,
-           times=None, warm_start=False, input_factor=1.0):
-    """One solve of the NumPy transcription, its inputs scaled by ``input_factor``
-    (:meth:`Strategy.input_scale_for`)."""
+           times=None, warm_start=False, input_factor=1.0, collocation="auto"):
+    """One solve of the package's transcription, its inputs scaled by ``input_factor``
+    (:meth:`Strategy.input_scale_for`), its defects stated as ``collocation`` says
+    (:class:`~drake_acrobot.transcription.HermiteSimpson`)."""
     scale = None
     if input_factor != 1.0:
         scale = np.r_[np.ones(problem.params.n_states),
                       np.full(problem.params.n_inputs, input_factor)]
-    program = HermiteSimpson(problem, knots, times=times, scale=scale)
+    program = HermiteSimpson(problem, knots, times=times, scale=scale, collocation=collocation)
     program.set_initial_trajectory(*guess)
     begin = time.perf_counter()
     out = solve_program(program.prog, solver, max_iterations=max_iterations, tolerance=tolerance,
                         warm_start=warm_start)
     samples = program.samples(out.result)
-    return StageReport.of(stage, label, knots, solver, "numpy", out, time.perf_counter() - begin,
-                          samples=samples)
+    return StageReport.of(stage, label, knots, solver, program.collocation, out,
+                          time.perf_counter() - begin, samples=samples)
 
 
 def with_effort_scale(problem, scale: float | None):
@@ -1007,7 +1036,8 @@ def _seed(problem, start: Start, stage: Seed, strategy: Strategy, label):
     if stage.hold_duration:
         problem = with_duration(problem, start.duration or problem.nominal_duration)
     return _solve(problem, stage.knots, guess, stage.solver, cap, stage.tolerance,
-                  "seed", label, input_factor=strategy.input_scale_for(problem))
+                  "seed", label, input_factor=strategy.input_scale_for(problem),
+                  collocation=strategy.collocation)
 
 
 def _refine(problem, samples, warp, stage: Refine, strategy: Strategy, refiner, label):
@@ -1024,7 +1054,8 @@ def _refine(problem, samples, warp, stage: Refine, strategy: Strategy, refiner, 
         guess = hermite_trajectories(problem.params, *samples)
     cap = stage.max_iterations or strategy.refine_iterations_for(knots)
     return _solve(problem, knots, guess, stage.solver or refiner, cap, stage.tolerance,
-                  "refine", label, input_factor=strategy.input_scale_for(problem))
+                  "refine", label, input_factor=strategy.input_scale_for(problem),
+                  collocation=strategy.collocation)
 
 
 def _mesh(problem, samples, stage: Mesh, strategy: Strategy, label):
@@ -1055,7 +1086,7 @@ def _mesh(problem, samples, stage: Mesh, strategy: Strategy, label):
             best = min(best, again, key=lambda b: b[0])
     worst, kept = best
     summary = StageReport(
-        "mesh", label, len(kept[0]), stage.solver, "numpy", True,
+        "mesh", label, len(kept[0]), stage.solver, reports[-1].model if reports else "numpy", True,
         f"kept the knots of worst segment error {worst:.3g} after {len(reports)} move(s)"
         f"{restarted}"
         f"{'' if worst <= stage.tolerance else f' (over the tolerance {stage.tolerance:g})'}",
@@ -1098,7 +1129,8 @@ def _mesh_move(problem, strategy, stage: Mesh, samples, times, label):
     report = _solve(problem, len(times), hermite_trajectories(problem.params, *samples),
                     stage.solver, strategy.refine_iterations_for(len(times)), strategy.tolerance,
                     "mesh", label, times=times, warm_start=MESH_WARM_START,
-                    input_factor=strategy.input_scale_for(problem))
+                    input_factor=strategy.input_scale_for(problem),
+                    collocation=strategy.collocation)
     finite = report.success and all(np.all(np.isfinite(a)) for a in report.samples)
     errors = (knot_integration_errors(problem.params, *report.samples) if finite
               else np.array([math.inf]))

@@ -24,6 +24,12 @@ A free duration uses one time step ``h`` for every segment (Drake's
 (:class:`~drake_acrobot.dynamics.ChainDynamics`, with analytic derivatives); the tests check
 it against the plant to rounding error. The strategy's final solve is always Drake's
 ``DirectCollocation`` on the plant.
+
+Where the chain is one that Drake's C++ ``AcrobotPlant`` models exactly (two links, the elbow
+actuated; checked against :class:`~drake_acrobot.dynamics.ChainDynamics` at fixed states) and
+the program is unscaled, ``collocation="auto"`` states the same defects as Drake's own
+``DirectCollocationConstraint`` on that plant, one per segment, evaluated in C++ with no Python
+in the solver's loop (:data:`COLLOCATIONS`; measured, docs/benchmarks.md, stop 46).
 """
 
 from __future__ import annotations
@@ -32,6 +38,8 @@ from functools import cached_property, lru_cache
 
 import numpy as np
 from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
+from pydrake.examples import AcrobotPlant
+from pydrake.planning import AddDirectCollocationConstraint, DirectCollocationConstraint
 from pydrake.solvers import MathematicalProgram
 from pydrake.trajectories import PiecewisePolynomial
 
@@ -46,6 +54,61 @@ as autodiff scalars carrying dense gradients, so one constraint over every segme
 of that, at a few more NumPy calls. Measured, the same iterates from the same start: 3-link
 81-knot refinement by IPOPT 0.33-0.43 s -> 0.26 s, by SNOPT 0.83-0.91 -> 0.66 s (blocks of 5 or
 10: slower); 2-link 41 knots unchanged (0.09 / 0.12 s)."""
+
+
+COLLOCATIONS = ("auto", "numpy")
+"""How :class:`HermiteSimpson` states its defects. ``"auto"``: Drake's
+``DirectCollocationConstraint`` on its C++ ``AcrobotPlant`` where that is the chain's own model
+(:func:`acrobot_plant`) and the program is unscaled, else the NumPy blocks; ``"numpy"``: the
+NumPy blocks always. The two are the same defects to rounding error (the tests hold them to
+1e-9); in C++ an IPOPT iteration's Jacobian costs about 0.4 of the NumPy blocks' (measured,
+docs/benchmarks.md, stop 46)."""
+
+ACROBOT_CHECK_TOLERANCE = 1e-9
+"""Largest difference (relative to the derivatives' size) between ``AcrobotPlant`` and
+:class:`~drake_acrobot.dynamics.ChainDynamics` at which :func:`acrobot_plant` takes them for
+the same model."""
+
+
+@lru_cache(maxsize=64)
+def _acrobot_matches(params: AcrobotParams) -> bool:
+    """Whether Drake's ``AcrobotPlant`` with ``params``' masses, lengths, centres of mass,
+    inertias, damping and gravity has the chain's state derivatives at fixed states and
+    torques (so also its sign conventions and axes)."""
+    if params.n_links != 2 or params.actuated_joints != (2,):
+        return False
+    plant, context = _acrobot_with(params)
+    model = ChainDynamics(params)
+    rng = np.random.default_rng(0)
+    x, u = rng.uniform(-4.0, 4.0, (6, 4)), rng.uniform(-5.0, 5.0, (6, 1))
+    port = plant.get_input_port(0)
+    for xi, ui, fi in zip(x, u, model.dynamics(x, u), strict=True):
+        context.SetContinuousState(xi)
+        port.FixValue(context, ui)
+        theirs = plant.EvalTimeDerivatives(context).CopyToVector()
+        if not np.all(np.abs(theirs - fi) <= ACROBOT_CHECK_TOLERANCE * (1.0 + np.abs(fi))):
+            return False
+    return True
+
+
+def _acrobot_with(params: AcrobotParams):
+    plant = AcrobotPlant()
+    context = plant.CreateDefaultContext()
+    p = plant.get_mutable_parameters(context)
+    (m1, m2), (c1, c2), (i1, i2), (b1, b2) = (params.masses, params.com, params.inertias,
+                                              params.damping)
+    for setter, value in ((p.set_m1, m1), (p.set_m2, m2), (p.set_l1, params.lengths[0]),
+                          (p.set_lc1, c1), (p.set_lc2, c2), (p.set_Ic1, i1), (p.set_Ic2, i2),
+                          (p.set_b1, b1), (p.set_b2, b2), (p.set_gravity, params.gravity)):
+        setter(value)
+    return plant, context
+
+
+def acrobot_plant(params: AcrobotParams):
+    """(Drake's ``AcrobotPlant``, a context holding the chain's parameters) where that plant is
+    the chain's own model (two links, the elbow actuated, the same state derivatives as
+    :class:`~drake_acrobot.dynamics.ChainDynamics` to ``ACROBOT_CHECK_TOLERANCE``), else None."""
+    return _acrobot_with(params) if _acrobot_matches(params) else None
 
 
 INPUT_COLUMN_RATIO = 1.0
@@ -121,10 +184,17 @@ class HermiteSimpson:
     inputs divided by it (``X = x / scale[:nx]``, ``U = u / scale[nx:]``; bounds and bindings
     alike), the same program in other units; guesses and :meth:`samples` stay in physical
     units. Drake's IPOPT takes no variable scaling of its own.
+
+    ``collocation`` (:data:`COLLOCATIONS`): how the defects are stated; ``self.collocation``
+    says which was used, ``"acrobot"`` (Drake's C++ ``DirectCollocationConstraint`` per
+    segment, with fixed time steps as variables held by bounding boxes) or ``"numpy"``.
     """
 
     def __init__(self, problem, knots: int, times: np.ndarray | None = None,
-                 scale: np.ndarray | None = None):
+                 scale: np.ndarray | None = None, collocation: str = "auto"):
+        if collocation not in COLLOCATIONS:
+            raise ProblemError(f"collocation must be one of {', '.join(COLLOCATIONS)}, "
+                               f"got {collocation!r}")
         p = problem.params
         self.params, self.knots = p, knots
         self.model = ChainDynamics(p)
@@ -156,7 +226,14 @@ class HermiteSimpson:
                                             self.nx, self.nu, free))
                         for a in range(0, knots - 1, SEGMENTS_PER_CONSTRAINT)]
         self._add_bounds(problem)
-        self._add_defects()
+        self._steps_var = None
+        plant = acrobot_plant(p) if collocation == "auto" and self._full.scale is None else None
+        if plant is None:
+            self.collocation = "numpy"
+            self._add_defects()
+        else:
+            self.collocation = "acrobot"
+            self._add_acrobot_defects(*plant)
         self._add_cost(problem)
 
     # ------------------------------------------------------------------ building
@@ -196,6 +273,23 @@ class HermiteSimpson:
                 lambda z, block=block: self._evaluate(block, z), np.zeros(m), np.zeros(m),
                 variables, f"collocation {a}-{b - 1}").evaluator()
             constraint.SetGradientSparsityPattern(block.pattern)
+
+    def _add_acrobot_defects(self, plant, context) -> None:
+        """One ``DirectCollocationConstraint`` on Drake's ``AcrobotPlant`` per segment (the same
+        defects as :meth:`_add_defects`, evaluated in C++)."""
+        constraint = DirectCollocationConstraint(plant, context)
+        self._acrobot = (plant, context, constraint)  # the bindings share the evaluator
+        if self.h is None:
+            self._steps_var = self.prog.NewContinuousVariables(self.knots - 1, "h")
+            self.prog.AddBoundingBoxConstraint(self.steps[:, 0], self.steps[:, 0],
+                                               self._steps_var)
+            steps = [self._steps_var[k:k + 1] for k in range(self.knots - 1)]
+        else:
+            steps = [self.h] * (self.knots - 1)
+        X, U = self.X, self.U
+        for k in range(self.knots - 1):
+            AddDirectCollocationConstraint(constraint, steps[k], X[k], X[k + 1], U[k], U[k + 1],
+                                           self.prog)
 
     def _add_cost(self, problem) -> None:
         K, nu = self.knots, self.nu
@@ -297,6 +391,8 @@ class HermiteSimpson:
         self.prog.SetInitialGuess(self.U, U / self.su)
         if self.h is not None:
             self.prog.SetInitialGuess(self.h, [(t[-1] - t[0]) / (self.knots - 1)])
+        if self._steps_var is not None:
+            self.prog.SetInitialGuess(self._steps_var, self.steps[:, 0])
 
     def sample_times(self, result=None) -> np.ndarray:
         """Knot times, s (a free duration needs the ``result``)."""

@@ -135,11 +135,12 @@ def test_infeasible_torque_limit_reports_failure():
     assert plan.stages[-1].stage != "final"  # nothing to hand to the plant
 
 
-def test_numpy_stages_then_a_final_solve_on_the_plant(small_plans):
+def test_transcription_stages_then_a_final_solve_on_the_plant(small_plans):
     for plan in small_plans.values():
         stages = plan.stages
         assert stages[-1].stage == "final" and stages[-1].model == "plant"
-        assert all(s.model == "numpy" for s in stages[:-1])
+        # the note's 2-link chain is Drake's AcrobotPlant: its defects are stated in C++
+        assert all(s.model == "acrobot" for s in stages[:-1])
         assert len({s.start for s in stages if s.stage == "seed"}) == (
             FAST.seed_starts * len(FAST.continuations_for(plan.problem)))  # once per continuation
         # the final solve starts from a complete path's optimum and stays at its cost (within
@@ -443,7 +444,8 @@ def test_the_mesh_holds_a_free_duration():
     assert uniform.success, uniform.status
     kept = run_path(problem, ((uniform.t, uniform.x, uniform.u), None, "plan"),
                     (Mesh(1e-2, 2, "ipopt"),), FAST, "ipopt")[-1]
-    assert kept.samples[0][-1] == uniform.t[-1]  # the uniform grid's duration, held
+    # the uniform grid's duration, held (to the rounding of the moved knots' steps)
+    assert kept.samples[0][-1] == pytest.approx(uniform.t[-1], rel=1e-12)
     meshed = plan_swingup(problem, solver="snopt", strategy=QUICK)
     assert meshed.success, meshed.status
     assert 3.0 - 1e-6 <= meshed.duration_s <= 5.0 + 1e-6

@@ -13,11 +13,13 @@ from drake_acrobot.dircol import build as _build
 from drake_acrobot.dynamics import ChainDynamics
 from drake_acrobot.errors import ProblemError
 from drake_acrobot.plant import load_acrobot
+from drake_acrobot.strategy import Strategy
 from drake_acrobot.swingup import SwingUpProblem
 from drake_acrobot.transcription import (
     INPUT_COLUMN_RATIO,
     SEGMENTS_PER_CONSTRAINT,
     HermiteSimpson,
+    acrobot_plant,
     hermite_trajectories,
     input_scale,
 )
@@ -230,3 +232,86 @@ def test_inputs_that_outweigh_the_states_in_the_jacobian_are_scaled_down_to_the_
     norms = np.linalg.norm(J, axis=0)
     ratio = np.median(norms[49 * 4:]) / np.median(norms[:49 * 4])
     assert ratio == pytest.approx(INPUT_COLUMN_RATIO, rel=1e-9)
+
+
+def _constraint_rows(program, z):
+    """Every collocation constraint of ``program`` at ``z`` (its X, U and h, the program's own
+    order as in :meth:`HermiteSimpson.defects`), stacked in segment order: values and the
+    Jacobian d/d(X, U, h) through the solvers' autodiff path."""
+    prog = program.prog
+    own = np.concatenate([program.X.ravel(), program.U.ravel(),
+                          [] if program.h is None else program.h])
+    full = np.zeros(prog.num_vars())
+    full[prog.FindDecisionVariableIndices(own)] = z
+    if program.h is None:  # the C++ constraints take fixed steps as held variables
+        held = [v for v in prog.decision_variables() if v.get_name().startswith("h")]
+        full[prog.FindDecisionVariableIndices(held)] = program.steps[:len(held), 0]
+    column = {prog.FindDecisionVariableIndex(v): j for j, v in enumerate(own)}
+    values, rows = [], []
+    for b in prog.generic_constraints():
+        indices = prog.FindDecisionVariableIndices(b.variables())
+        y = b.evaluator().Eval(InitializeAutoDiff(full[indices]))
+        gradient = ExtractGradient(y)
+        block = np.zeros((len(y), len(own)))
+        for g, i in zip(gradient.T, indices, strict=True):
+            if i in column:
+                block[:, column[i]] += g
+        values.append([v.value() for v in y])
+        rows.append(block)
+    return np.concatenate(values), np.vstack(rows)
+
+
+@pytest.mark.parametrize("case", ["uniform", "non-uniform", "free"])
+def test_acrobot_plant_collocation_is_the_numpy_transcription(case):
+    """Where Drake's C++ AcrobotPlant is the chain's model (the note's chain, a chain with its
+    own centres of mass, inertias and damping, both axes about +y), ``collocation="auto"``
+    states the defects by its DirectCollocationConstraint: the same values and Jacobian as the
+    NumPy blocks at random points, on uniform, non-uniform and free-duration grids."""
+    rng = np.random.default_rng(30)
+    knots = 45  # three NumPy blocks against 44 C++ constraints
+    chains = [default_params(2), replace(_random_params(2, rng), axes=(1, 1)),
+              replace(_random_params(2, rng), axes=(-1, -1))]
+    for params in chains:
+        times = (np.concatenate([[0], np.cumsum(rng.uniform(0.05, 0.2, knots - 1))])
+                 if case == "non-uniform" else None)
+        problem = _problem(params, knots=knots, free=case == "free")
+        fast = HermiteSimpson(problem, knots, times=times)
+        numpy = HermiteSimpson(problem, knots, times=times, collocation="numpy")
+        assert (fast.collocation, numpy.collocation) == ("acrobot", "numpy")
+        z = np.concatenate([rng.normal(0, 2, knots * 4), rng.uniform(-10, 10, knots),
+                            [0.1] if case == "free" else []])
+        d, J = numpy.defects(z, jacobian=True)
+        for program in (fast, numpy):
+            values, jacobian = _constraint_rows(program, z)
+            assert np.max(np.abs(values - d)) <= 1e-9 * np.max(np.abs(d))
+            assert np.max(np.abs(jacobian - J)) <= 1e-9 * np.max(np.abs(J))
+        t = np.linspace(0.0, 4.0, knots)
+        X, U = rng.normal(size=(knots, 4)), rng.normal(size=(knots, 1))
+        for program in (fast, numpy):  # the same guess, the held steps at the grid's
+            program.set_initial_trajectory(*hermite_trajectories(params, t, X, U))
+        assert np.allclose(fast.prog.GetInitialGuess(fast.X), numpy.prog.GetInitialGuess(numpy.X))
+        cost = lambda p: sum(p.EvalBinding(b, p.initial_guess())[0]  # noqa: E731
+                             for b in p.GetAllCosts())
+        assert cost(fast.prog) == pytest.approx(cost(numpy.prog), rel=1e-12)
+
+
+@pytest.mark.parametrize("params, scale", [
+    (AcrobotParams(actuated_joints=(1,)), None),  # a pendubot: the shoulder driven
+    (AcrobotParams(axes=(1, -1)), None),  # one axis flipped: another model
+    (AcrobotParams(actuated_joints=(1, 2)), None),  # two inputs
+    (default_params(3), None),
+    (default_params(2), np.r_[np.ones(4), 0.5]),  # a scaled program
+])
+def test_the_numpy_blocks_serve_every_chain_acrobot_plant_is_not(params, scale):
+    assert acrobot_plant(params) is None or scale is not None
+    program = HermiteSimpson(_problem(params), 7, scale=scale)
+    assert program.collocation == "numpy"
+    assert all(b.evaluator().get_description().startswith("collocation")
+               for b in program.prog.generic_constraints())
+
+
+def test_an_unknown_collocation_is_refused():
+    with pytest.raises(ProblemError, match="collocation must be one of auto, numpy"):
+        HermiteSimpson(_problem(default_params(2)), 7, collocation="cpp")
+    with pytest.raises(ProblemError, match="Strategy.collocation must be one of auto, numpy"):
+        Strategy(collocation="cpp")
