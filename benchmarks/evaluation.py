@@ -42,7 +42,7 @@ def _plant_bindings(problem, knots):
 
 
 def _numpy_bindings(problem, knots):
-    program = HermiteSimpson(problem, knots)
+    program = HermiteSimpson(problem, knots, collocation="numpy")  # the blocks, at 2 links too
     bindings = [b for b in program.prog.GetAllConstraints()
                 if b.evaluator().get_description().startswith("collocation")]
     rng = np.random.default_rng(0)

@@ -4,14 +4,15 @@ The same Hermite-Simpson problem (a row of ``quality.py``) from the same random 
 (:func:`time_to_quality.random_guess`: the straight line plus N(0, 1) rad on 3 sine modes
 per angle, zero inputs), solved directly on the row's knots at its effort limits, start by
 start, by (d) the package's NumPy transcription (:class:`~drake_acrobot.transcription.
-HermiteSimpson`) through Drake's IPOPT with the package's options, and by (c) the CasADi
+HermiteSimpson` with ``collocation="numpy"``) through Drake's IPOPT with the package's
+options; (a) where the row's chain is Drake's ``AcrobotPlant``, the same transcription with
+its defects in C++ (``collocation="auto"``, the package's default there); and (c) the CasADi
 transcription (:mod:`casadi_hs`) through CasADi's IPOPT with the same limited-memory Hessian
-and tolerances (``hessian="limited-memory"``). Each start's line says whether
-it solved (IPOPT's success) and in how many iterations; IPOPT's own timing statistics split
-each solve into its own work (factorizations, back-solves, the quasi-Newton update) and the
-time in the problem's function evaluations, both printed per iteration, with the medians
-over the starts and their ratios d/c (measured side by side: the machine's load is common
-to both).
+and tolerances (``hessian="limited-memory"``). Each start's line says whether it solved
+(IPOPT's success) and in how many iterations; IPOPT's own timing statistics split each solve
+into its own work (factorizations, back-solves, the quasi-Newton update) and the time in the
+problem's function evaluations, both printed per iteration, with the medians over the starts
+and their ratios to (c) (measured side by side: the machine's load is common to all).
 
     python benchmarks/iteration_cost.py [--row 2-link 4] [--starts 8] [--max-iterations 300]
 """
@@ -34,7 +35,7 @@ from time_to_quality import random_guess  # noqa: E402
 
 from drake_acrobot.solvers import _ITERATION_PATTERNS, SOLVERS, _options  # noqa: E402
 from drake_acrobot.strategy import DEFAULT_STRATEGY  # noqa: E402
-from drake_acrobot.transcription import HermiteSimpson  # noqa: E402
+from drake_acrobot.transcription import HermiteSimpson, acrobot_plant  # noqa: E402
 
 TOLERANCE = DEFAULT_STRATEGY.tolerance
 """The constraint tolerance of both sides (the package's refinements')."""
@@ -66,13 +67,14 @@ def per_iteration(stats: dict[str, float]) -> tuple[float, float]:
     return 1e3 * stats["ipopt_s"] / n, 1e3 * stats["evaluations_s"] / n
 
 
-def drake_solve(problem, guess_x, duration, max_iterations, log: Path) -> dict:
-    """The package's transcription from ``guess_x`` through Drake's IPOPT (the package's
-    options, plus IPOPT's timing statistics): :func:`parse_ipopt_log`'s figures and
-    ``success``."""
+def drake_solve(problem, guess_x, duration, max_iterations, log: Path,
+                collocation: str = "numpy") -> dict:
+    """The package's transcription (its defects as ``collocation`` says) from ``guess_x``
+    through Drake's IPOPT (the package's options, plus IPOPT's timing statistics):
+    :func:`parse_ipopt_log`'s figures and ``success``."""
     from pydrake.trajectories import PiecewisePolynomial
 
-    program = HermiteSimpson(problem, problem.knots)
+    program = HermiteSimpson(problem, problem.knots, collocation=collocation)
     t = np.linspace(0.0, duration, problem.knots)
     program.set_initial_trajectory(PiecewisePolynomial.FirstOrderHold(t, guess_x), None)
     solver = SOLVERS["ipopt"]()
@@ -112,31 +114,38 @@ def main(argv=None) -> int:
     if problem.duration is None:
         parser.error("--row: a fixed-duration row (the guesses need a duration)")
     rng = np.random.default_rng(args.seed)
-    rows = {"drake": [], "casadi": []}
+    sides = {"drake": drake_solve, "casadi": casadi_solve}  # (d), [(a),] (c)
+    if acrobot_plant(problem.params) is not None:
+        sides = {"drake": drake_solve,
+                 "acrobot": lambda *a: drake_solve(*a, collocation="auto"),
+                 "casadi": casadi_solve}
+    rows = {side: [] for side in sides}
     print(f"# {name}, {problem.knots} knots, {args.starts} random starts (seed {args.seed})")
-    print("start | (d) drake: solved, iterations, IPOPT ms/it, evaluations ms/it | "
-          "(c) casadi: solved, iterations, IPOPT ms/it, evaluations ms/it")
+    print("start | " + " | ".join(f"{side}: solved, iterations, IPOPT ms/it, evaluations ms/it"
+                                  for side in sides))
     with tempfile.TemporaryDirectory(prefix="iteration_cost_") as tmp:
         for j in range(args.starts):
             guess_x, duration = random_guess(problem, rng)
             cells = []
-            for side, solve in (("drake", drake_solve), ("casadi", casadi_solve)):
+            for side, solve in sides.items():
                 stats = solve(problem, guess_x, duration, args.max_iterations,
                               Path(tmp) / f"{side}.log")
                 own, evaluations = per_iteration(stats)
                 rows[side].append((own, evaluations, stats["success"]))
                 cells.append(f"{'ok  ' if stats['success'] else 'fail'} {stats['iterations']:5.0f} "
                              f"{own:6.2f} {evaluations:6.2f}")
-            print(f"{j + 1:5d} | {cells[0]} | {cells[1]}", flush=True)
+            print(f"{j + 1:5d} | " + " | ".join(cells), flush=True)
     medians = {side: [statistics.median(r[k] for r in rows[side]) for k in (0, 1)]
                for side in rows}
     for side, (own, evaluations) in medians.items():
         solved = sum(r[2] for r in rows[side])
         print(f"# {side}: solved {solved}/{args.starts}; median IPOPT {own:.2f} ms/it, "
               f"evaluations {evaluations:.2f} ms/it, together {own + evaluations:.2f} ms/it")
-    d, c = medians["drake"], medians["casadi"]
-    print(f"# ratio drake/casadi: IPOPT {d[0] / c[0]:.2f}, evaluations {d[1] / c[1]:.2f}, "
-          f"together {sum(d) / sum(c):.2f}")
+    c = medians["casadi"]
+    for side in (s for s in sides if s != "casadi"):
+        d = medians[side]
+        print(f"# ratio {side}/casadi: IPOPT {d[0] / c[0]:.2f}, evaluations {d[1] / c[1]:.2f}, "
+              f"together {sum(d) / sum(c):.2f}")
     return 0
 
 
