@@ -6,7 +6,7 @@ per angle, zero inputs), solved directly on the row's knots at its effort limits
 start, by (d) the package's NumPy transcription (:class:`~drake_acrobot.transcription.
 HermiteSimpson` with ``collocation="numpy"``) through Drake's IPOPT with the package's
 options; (a) where the row's chain is Drake's ``AcrobotPlant``, the same transcription with
-its defects in C++ (``collocation="auto"``, the package's default there); and (c) the CasADi
+its defects in C++ (``collocation="auto"``, opt-in: ``Strategy.collocation``); and (c) the CasADi
 transcription (:mod:`casadi_hs`) through CasADi's IPOPT with the same limited-memory Hessian
 and tolerances (``hessian="limited-memory"``). Each start's line says whether it solved
 (IPOPT's success) and in how many iterations; IPOPT's own timing statistics split each solve

@@ -89,18 +89,19 @@ def _span(problem) -> str:
     return f"{problem.min_duration:g}-{problem.max_duration:g} s"
 
 
-def least_effort_program(problem, knots: int, weight: float):
+def least_effort_program(problem, knots: int, weight: float, collocation: str = "numpy"):
     """The least-effort-limits program: (the transcription, ``s``). The problem's
     transcription without its effort bounds, plus ``-s L_i <= u_i <= s L_i`` at every knot
     for every limited input and the cost ``weight tau_g T L s`` beside the effort (``tau_g``:
     :func:`gravity_torque`; T: the fixed duration, or the longest of a free one; L the RMS of
-    the limits, so that ``s L`` is a peak in N*m)."""
+    the limits, so that ``s L`` is a peak in N*m). ``collocation``: as
+    :class:`~drake_acrobot.transcription.HermiteSimpson`'s."""
     params = problem.params
     if not params.limited:
         raise ProblemError("the least effort limits need a chain with effort limits")
     from .strategy import with_effort_scale  # the strategy's module imports the planner's
 
-    program = HermiteSimpson(with_effort_scale(problem, None), knots)
+    program = HermiteSimpson(with_effort_scale(problem, None), knots, collocation=collocation)
     prog = program.prog
     s = prog.NewContinuousVariables(1, "s")
     prog.AddBoundingBoxConstraint(0.0, np.inf, s)
@@ -141,7 +142,7 @@ a figure of a grid too coarse for the swing-up rather than of the chain."""
 def least_effort(problem, *, starts: int = 6, seed: int = 0, solver: str = "ipopt",
                  max_iterations: int = 500, tolerance: float = 1e-6,
                  accuracy: float | None = None, max_knots: int = 401,
-                 progress=None) -> LeastEffort | None:
+                 collocation: str = "numpy", progress=None) -> LeastEffort | None:
     """The least factor on ``problem``'s effort limits at which a swing-up of its duration
     on its knots was found, from ``starts`` of the search's starts (the straight line and
     its perturbations of ``seed``, :func:`~drake_acrobot.strategy.initial_guess`), each
@@ -150,7 +151,8 @@ def least_effort(problem, *, starts: int = 6, seed: int = 0, solver: str = "ipop
     integrated on its own, misses its next knot by more, it is re-solved (the last weight) on
     twice the segments, up to :data:`ACCURACY_DOUBLINGS` times and ``max_knots`` knots, and the
     factor is that of the finest knots solved (their number in ``LeastEffort.samples``).
-    ``progress`` (optional) receives one line per solver call."""
+    ``collocation``: how the defects are stated (``Strategy.collocation``). ``progress``
+    (optional) receives one line per solver call."""
     from .strategy import initial_guess
 
     knots, params = problem.knots, problem.params
@@ -161,7 +163,7 @@ def least_effort(problem, *, starts: int = 6, seed: int = 0, solver: str = "ipop
         guess = (initial_guess(problem, Start(j), knots, seed), None)
         for k, weight in enumerate(PEAK_WEIGHTS):
             report = _solve(problem, knots, weight, guess, label, solver, max_iterations,
-                            tolerance, warm_start=k > 0)
+                            tolerance, warm_start=k > 0, collocation=collocation)
             reports.append(report)
             if progress is not None:
                 progress(report.describe())
@@ -183,7 +185,7 @@ def least_effort(problem, *, starts: int = 6, seed: int = 0, solver: str = "ipop
             break
         report = _solve(problem, finer, PEAK_WEIGHTS[-1],
                         hermite_trajectories(params, *samples), label, solver,
-                        max_iterations, tolerance, warm_start=True)
+                        max_iterations, tolerance, warm_start=True, collocation=collocation)
         reports.append(report)
         if progress is not None:
             progress(report.describe())
@@ -196,9 +198,9 @@ def least_effort(problem, *, starts: int = 6, seed: int = 0, solver: str = "ipop
 
 
 def _solve(problem, knots, weight, guess, label, solver, max_iterations, tolerance,
-           warm_start) -> StageReport:
+           warm_start, collocation) -> StageReport:
     """One least-effort solve on ``knots`` from ``guess`` (trajectories, or knots and None)."""
-    program, s = least_effort_program(problem, knots, weight)
+    program, s = least_effort_program(problem, knots, weight, collocation)
     program.set_initial_trajectory(*guess)
     # s starts at 1 in every solve (IPOPT's slacks take up a guess over it); from the last
     # solve's peak instead, measured: no better overall (docs/benchmarks.md).

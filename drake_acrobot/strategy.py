@@ -292,12 +292,15 @@ class Strategy:
         workers: processes; None: one per available core; 1: all in this process.
         use_seed: False: no strategy, one solve from the straight line (``PLAIN``).
         quadratic_cost: fixed duration: the plant's effort cost as plain quadratics.
-        collocation: how the transcription states its defects
-            (:data:`~drake_acrobot.transcription.COLLOCATIONS`): ``"auto"``, Drake's C++
+        collocation: how the transcription states its defects, in every solve of the search
+            and of the least effort limits (:data:`~drake_acrobot.transcription.
+            COLLOCATIONS`): ``"numpy"``, the NumPy blocks; ``"auto"``, Drake's C++
             ``DirectCollocationConstraint`` on its ``AcrobotPlant`` where that plant is the
-            chain's own model and the inputs are unscaled (measured, docs/benchmarks.md, stop
-            46: the 2-link plans in about 0.7 of the solver time), else the NumPy blocks;
-            ``"numpy"``: the NumPy blocks always.
+            chain's own model and the inputs are unscaled, else the NumPy blocks. Measured
+            (docs/benchmarks.md, stop 46): ``"auto"`` plans the 2-link rows in about 0.8 of
+            the wall time, but ends in the best-known optimum less often (over seeds 0-3 of
+            the 17 random acrobots with a best known, 45 of 68 plans within 1 % against 51),
+            so it is opt-in.
         scale_inputs: the NumPy transcription's inputs scaled where their columns of the
             collocation Jacobian outweigh the states' (:func:`~drake_acrobot.transcription.
             input_scale`; measured, docs/benchmarks.md, stop 37: the DFKI acrobot's plan in
@@ -363,7 +366,7 @@ class Strategy:
     workers: int | None = None
     use_seed: bool = True
     quadratic_cost: bool = True
-    collocation: str = "auto"
+    collocation: str = "numpy"
     scale_inputs: bool = True
     least_effort_starts: int = 6
     reject_miss: float | None = DEFAULT_REJECT_MISS

@@ -421,7 +421,7 @@ def _least_effort(problem, strategy, solver, answer, stages, progress):
     least = least_effort(problem, starts=strategy.least_effort_starts, seed=strategy.seed,
                          solver=solver, tolerance=strategy.seed_tolerance,
                          accuracy=strategy.mesh_tolerance, max_knots=MAX_KNOTS,
-                         progress=progress)
+                         collocation=strategy.collocation, progress=progress)
     if least is None:
         said = (f"; no swing-up was found with any effort limits either (least-effort "
                 f"solves from {strategy.least_effort_starts} starts)")

@@ -29,7 +29,7 @@ Where the chain is one that Drake's C++ ``AcrobotPlant`` models exactly (two lin
 actuated; checked against :class:`~drake_acrobot.dynamics.ChainDynamics` at fixed states) and
 the program is unscaled, ``collocation="auto"`` states the same defects as Drake's own
 ``DirectCollocationConstraint`` on that plant, one per segment, evaluated in C++ with no Python
-in the solver's loop (:data:`COLLOCATIONS`; measured, docs/benchmarks.md, stop 46).
+in the solver's loop (:data:`COLLOCATIONS`, opt-in; measured, docs/benchmarks.md, stop 46).
 """
 
 from __future__ import annotations
@@ -60,9 +60,11 @@ COLLOCATIONS = ("auto", "numpy")
 """How :class:`HermiteSimpson` states its defects. ``"auto"``: Drake's
 ``DirectCollocationConstraint`` on its C++ ``AcrobotPlant`` where that is the chain's own model
 (:func:`acrobot_plant`) and the program is unscaled, else the NumPy blocks; ``"numpy"``: the
-NumPy blocks always. The two are the same defects to rounding error (the tests hold them to
-1e-9); in C++ an IPOPT iteration's Jacobian costs about 0.4 of the NumPy blocks' (measured,
-docs/benchmarks.md, stop 46)."""
+NumPy blocks always (the default). The two are the same defects to rounding error (the tests
+hold them to 1e-9); in C++ an IPOPT iteration's Jacobian costs about 0.4 of the NumPy blocks',
+the whole iteration 0.75-0.8. Opt-in, because which local optimum a search ends in turns on
+that rounding, and over the random acrobots' seeds the C++ defects ended in the best known
+less often (measured, docs/benchmarks.md, stop 46)."""
 
 ACROBOT_CHECK_TOLERANCE = 1e-9
 """Largest difference (relative to the derivatives' size) between ``AcrobotPlant`` and
@@ -191,7 +193,7 @@ class HermiteSimpson:
     """
 
     def __init__(self, problem, knots: int, times: np.ndarray | None = None,
-                 scale: np.ndarray | None = None, collocation: str = "auto"):
+                 scale: np.ndarray | None = None, collocation: str = "numpy"):
         if collocation not in COLLOCATIONS:
             raise ProblemError(f"collocation must be one of {', '.join(COLLOCATIONS)}, "
                                f"got {collocation!r}")

@@ -106,7 +106,8 @@ def test_a_failed_plan_states_the_least_effort_limits(monkeypatch, scripted):
 
     monkeypatch.setattr(su, "search", lambda problem, *args: _failing_search(problem))
     monkeypatch.setattr(su, "least_effort", fake_least)
-    strategy = Strategy(workers=1, least_effort_starts=0 if scripted == "off" else 4)
+    strategy = Strategy(workers=1, least_effort_starts=0 if scripted == "off" else 4,
+                        collocation="auto")
     plan = plan_swingup(problem, solver="snopt", strategy=strategy)
     assert not plan.success and plan.status.startswith("no start reached 11 knots")
     if scripted == "off":
@@ -114,6 +115,7 @@ def test_a_failed_plan_states_the_least_effort_limits(monkeypatch, scripted):
         assert "least effort" not in plan.status
     elif scripted == "none":
         assert asked[0]["starts"] == 4 and plan.least_effort is None
+        assert asked[0]["collocation"] == "auto"  # the strategy's own
         assert plan.status.endswith("no swing-up was found with any effort limits either "
                                     "(least-effort solves from 4 starts)")
     else:
@@ -121,6 +123,12 @@ def test_a_failed_plan_states_the_least_effort_limits(monkeypatch, scripted):
         assert plan.status.endswith(found.describe(problem))
         assert "1.5 times the chain's, above them (|u1| <= 15 N*m; start 1" in plan.status
         assert plan.stages[-1] is call and plan.work["ipopt_iterations"] == 30 + 25
+
+
+def test_the_least_effort_program_states_its_defects_as_asked():
+    problem = SwingUpProblem(default_params(2), knots=11)
+    assert least_effort_program(problem, 11, 1.0)[0].collocation == "numpy"
+    assert least_effort_program(problem, 11, 1.0, "auto")[0].collocation == "acrobot"
 
 
 def test_strategy_refuses_a_negative_number_of_least_effort_starts():

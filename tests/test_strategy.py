@@ -46,7 +46,7 @@ class Script:
         monkeypatch.setattr(strategy_module, "_final", self.final)
 
     def solve(self, problem, knots, guess, solver, max_iterations, tolerance, stage, label,
-              times=None, warm_start=False, input_factor=1.0, collocation="auto"):
+              times=None, warm_start=False, input_factor=1.0, collocation="numpy"):
         limited = problem.params.limited
         self.calls.append((label, stage, knots, solver, max_iterations, limited))
         self.limits.append((label, stage, problem.params.torque_limit))
@@ -905,7 +905,7 @@ def test_a_chain_whose_inputs_outweigh_its_states_is_solved_with_them_scaled(
     class Stop(Exception):
         pass
 
-    def record(problem, knots, times=None, scale=None, collocation="auto"):
+    def record(problem, knots, times=None, scale=None, collocation="numpy"):
         built.append(scale)
         raise Stop
 

@@ -139,8 +139,8 @@ def test_transcription_stages_then_a_final_solve_on_the_plant(small_plans):
     for plan in small_plans.values():
         stages = plan.stages
         assert stages[-1].stage == "final" and stages[-1].model == "plant"
-        # the note's 2-link chain is Drake's AcrobotPlant: its defects are stated in C++
-        assert all(s.model == "acrobot" for s in stages[:-1])
+        # the default states the defects by the NumPy blocks (Strategy.collocation)
+        assert all(s.model == "numpy" for s in stages[:-1])
         assert len({s.start for s in stages if s.stage == "seed"}) == (
             FAST.seed_starts * len(FAST.continuations_for(plan.problem)))  # once per continuation
         # the final solve starts from a complete path's optimum and stays at its cost (within
@@ -148,6 +148,19 @@ def test_transcription_stages_then_a_final_solve_on_the_plant(small_plans):
         complete = [s.cost for s in stages[:-1]
                     if s.knots == 11 and s.stage == "refine" and s.success]
         assert min(abs(stages[-1].cost / c - 1) for c in complete) < 1e-3
+
+
+def test_a_plan_with_the_defects_in_cpp_is_a_valid_plan_on_the_plant():
+    """``collocation="auto"``: the note's chain is Drake's AcrobotPlant, so every search stage
+    states its defects by DirectCollocationConstraint; the final solve is on the plant."""
+    plan = plan_swingup(SMALL, solver="ipopt", strategy=replace(FAST, collocation="auto"))
+    assert plan.success, plan.status
+    assert {s.model for s in plan.stages[:-1]} == {"acrobot"}
+    assert plan.stages[-1].model == "plant"
+    assert plan.boundary_error < 1e-6 and plan.torque_violation <= 1e-9
+    assert plan.dynamics_error_midpoint < 1e-5
+    assert "DirectCollocationConstraint" in replace(FAST, collocation="auto").describe(SMALL)
+    assert "DirectCollocationConstraint" not in FAST.describe(SMALL)
 
 
 def test_a_plan_on_two_worker_processes_is_a_valid_plan():

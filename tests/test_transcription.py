@@ -275,8 +275,8 @@ def test_acrobot_plant_collocation_is_the_numpy_transcription(case):
         times = (np.concatenate([[0], np.cumsum(rng.uniform(0.05, 0.2, knots - 1))])
                  if case == "non-uniform" else None)
         problem = _problem(params, knots=knots, free=case == "free")
-        fast = HermiteSimpson(problem, knots, times=times)
-        numpy = HermiteSimpson(problem, knots, times=times, collocation="numpy")
+        fast = HermiteSimpson(problem, knots, times=times, collocation="auto")
+        numpy = HermiteSimpson(problem, knots, times=times)  # the default: the NumPy blocks
         assert (fast.collocation, numpy.collocation) == ("acrobot", "numpy")
         z = np.concatenate([rng.normal(0, 2, knots * 4), rng.uniform(-10, 10, knots),
                             [0.1] if case == "free" else []])
@@ -304,7 +304,7 @@ def test_acrobot_plant_collocation_is_the_numpy_transcription(case):
 ])
 def test_the_numpy_blocks_serve_every_chain_acrobot_plant_is_not(params, scale):
     assert acrobot_plant(params) is None or scale is not None
-    program = HermiteSimpson(_problem(params), 7, scale=scale)
+    program = HermiteSimpson(_problem(params), 7, scale=scale, collocation="auto")
     assert program.collocation == "numpy"
     assert all(b.evaluator().get_description().startswith("collocation")
                for b in program.prog.generic_constraints())
