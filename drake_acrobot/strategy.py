@@ -299,7 +299,7 @@ class Strategy:
             chain's own model and the inputs are unscaled, else the NumPy blocks. Measured
             (docs/benchmarks.md, stop 46): ``"auto"`` plans the 2-link rows in about 0.8 of
             the wall time, but ends in the best-known optimum less often (over seeds 0-3 of
-            the 17 random acrobots with a best known, 45 of 68 plans within 1 % against 51),
+            the 17 random acrobots with a best known, 45 of 68 plans within 1 % against 52),
             so it is opt-in.
         scale_inputs: the NumPy transcription's inputs scaled where their columns of the
             collocation Jacobian outweigh the states' (:func:`~drake_acrobot.transcription.
