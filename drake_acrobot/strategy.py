@@ -980,7 +980,7 @@ def run_path(problem, begin, stages: Sequence, strategy: Strategy, refiner: str,
 
 
 def _solve(problem, knots, guess, solver, max_iterations, tolerance, stage, label,
-           times=None, warm_start=False, input_factor=1.0, collocation="auto"):
+           times=None, warm_start=False, input_factor=1.0, collocation="numpy"):
     """One solve of the package's transcription, its inputs scaled by ``input_factor``
     (:meth:`Strategy.input_scale_for`), its defects stated as ``collocation`` says
     (:class:`~drake_acrobot.transcription.HermiteSimpson`)."""
