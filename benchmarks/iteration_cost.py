@@ -114,11 +114,10 @@ def main(argv=None) -> int:
     if problem.duration is None:
         parser.error("--row: a fixed-duration row (the guesses need a duration)")
     rng = np.random.default_rng(args.seed)
-    sides = {"drake": drake_solve, "casadi": casadi_solve}  # (d), [(a),] (c)
+    sides = {"drake": drake_solve}  # (d), [(a),] (c)
     if acrobot_plant(problem.params) is not None:
-        sides = {"drake": drake_solve,
-                 "acrobot": lambda *a: drake_solve(*a, collocation="auto"),
-                 "casadi": casadi_solve}
+        sides["acrobot"] = lambda *a: drake_solve(*a, collocation="auto")
+    sides["casadi"] = casadi_solve
     rows = {side: [] for side in sides}
     print(f"# {name}, {problem.knots} knots, {args.starts} random starts (seed {args.seed})")
     print("start | " + " | ".join(f"{side}: solved, iterations, IPOPT ms/it, evaluations ms/it"

@@ -85,7 +85,7 @@ from .stages import (
 from .transcription import (
     COLLOCATIONS,
     HermiteSimpson,
-    acrobot_plant,
+    collocation_plant,
     hermite_trajectories,
     input_scale,
 )
@@ -775,8 +775,8 @@ class Strategy:
         """Whether the transcription's defects are Drake's C++ ``DirectCollocationConstraint``
         on its ``AcrobotPlant`` (``collocation`` "auto", the plant the chain's own model and
         the inputs unscaled)."""
-        return (self.collocation == "auto" and self.input_scale_for(problem) == 1.0
-                and acrobot_plant(problem.params) is not None)
+        return collocation_plant(problem.params, self.collocation,
+                                 scaled=self.input_scale_for(problem) != 1.0) is not None
 
     def _describe_triage(self, problem) -> str:
         head, tail = self.split_path(problem, Start(0))

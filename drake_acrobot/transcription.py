@@ -113,6 +113,13 @@ def acrobot_plant(params: AcrobotParams):
     return _acrobot_with(params) if _acrobot_matches(params) else None
 
 
+def collocation_plant(params: AcrobotParams, collocation: str, scaled: bool):
+    """(``AcrobotPlant``, context) on which a transcription with ``collocation`` states its
+    defects in C++ (``"auto"``, the program unscaled, the plant the chain's own model:
+    :func:`acrobot_plant`), else None (the NumPy blocks)."""
+    return acrobot_plant(params) if collocation == "auto" and not scaled else None
+
+
 INPUT_COLUMN_RATIO = 1.0
 """The inputs' columns of the collocation Jacobian may be at most this many times as large as
 the states' (median norms at the hanging state, :func:`input_scale`); beyond it the inputs
@@ -229,7 +236,7 @@ class HermiteSimpson:
                         for a in range(0, knots - 1, SEGMENTS_PER_CONSTRAINT)]
         self._add_bounds(problem)
         self._steps_var = None
-        plant = acrobot_plant(p) if collocation == "auto" and self._full.scale is None else None
+        plant = collocation_plant(p, collocation, scaled=self._full.scale is not None)
         if plant is None:
             self.collocation = "numpy"
             self._add_defects()
