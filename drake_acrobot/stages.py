@@ -109,8 +109,9 @@ class Start:
     (``index`` 0, or any ``index`` where ``perturbed`` is False) or its smooth perturbation
     number ``index``, plus ``winding`` extra revolutions of joint ``joint`` (0-based; 1: the
     first elbow) in sine mode ``mode``: ``2 pi winding sin(mode pi t/T)`` (1: out and back;
-    2: S-shaped, one way and then the other), over
-    ``duration`` s (None: the problem's nominal duration); ``retry``: one of the retry round
+    2: S-shaped, one way and then the other); ``counter``: joint ``joint + 1`` turns back
+    as much, so that the links beyond it keep their line (a shoulder turn: the first link
+    alone goes round); over ``duration`` s (None: the problem's nominal duration); ``retry``: one of the retry round
     (a longer seed budget); ``free``: its path leaves a fixed duration free at first
     (``Strategy.duration_continuation``); ``at_limits``: its path solves at the chain's own
     effort limits from the seed on (no continuation in the limit); ``continuation``: the
@@ -132,14 +133,18 @@ class Start:
     mode: int = 1
     perturbed: bool = True
     direct: bool = False
+    counter: bool = False
 
     @property
     def label(self) -> str:
         if self.direct:
             return f"direct {self.index}"
-        where = "elbow" if self.joint == 1 else f"joint {self.joint + 1}"
+        where = {0: "shoulder", 1: "elbow"}.get(self.joint, f"joint {self.joint + 1}")
         shape = "" if self.mode == 1 else " S" if self.mode == 2 else f" mode-{self.mode}"
         turns = "" if not self.winding else f", {where} {self.winding:+g}{shape} turn"
+        if self.winding and self.counter:
+            turns += ", the elbow against it" if self.joint == 0 else \
+                f", joint {self.joint + 2} against it"
         turns += "" if self.perturbed or self.index == 0 else ", unperturbed"
         span = "" if self.duration is None else f", {self.duration:.3g} s"
         free = ", free T" if self.free else ""

@@ -178,6 +178,13 @@ class Strategy:
             line, unperturbed, plus ``2 pi a sin(2 pi t/T)`` on the first elbow (``a``
             revolutions one way, then back through hanging the other way), with the duration
             continuation of every other pair alike; None: :meth:`s_windings_for`.
+        shoulder_starts: after those, this many starts turning the shoulder a revolution out
+            and back toward the goal's side, the first elbow turned against it so that the
+            links beyond the first keep their line (``Start.counter``: the first link alone
+            goes round); the first unperturbed, the others perturbed, the first and every
+            other one after it with the duration continuation (a free duration's at the middle
+            of its interval, the others at its longest); a :class:`ByLinks`: per chain length;
+            None: :meth:`shoulder_starts_for`.
         elbow_windings: with more than two links, every further elbow gets one start per
             entry (revolutions out and back), with and without the duration continuation
             (measured, 3 links, 4 s: every cheapest optimum found turns the last elbow; the
@@ -330,6 +337,7 @@ class Strategy:
     windings: tuple[int, ...] = (0, 1)
     elbow_windings: tuple[int, ...] = (1, -1)
     s_windings: tuple[float, ...] | None = None
+    shoulder_starts: int | ByLinks | None = None
     pumping_starts: bool | None = None
     direct_starts: int = 0
     seed: int = 0
@@ -391,10 +399,12 @@ class Strategy:
             given = _members(value) if name == "local_rounds" else (value,)
             if any(isinstance(v, bool) or not isinstance(v, int) or v < 0 for v in given):
                 raise ProblemError(f"Strategy.{name} must be an integer >= 0, got {value!r}")
-        if any(v is not None and (isinstance(v, bool) or not isinstance(v, int) or v < 0)
-               for v in _members(self.triage)):
-            raise ProblemError(f"Strategy.triage must be None or an integer >= 0 (a ByLinks: "
-                               f"each), got {self.triage!r}")
+        for name in ("triage", "shoulder_starts"):
+            value = getattr(self, name)
+            if any(v is not None and (isinstance(v, bool) or not isinstance(v, int) or v < 0)
+                   for v in _members(value)):
+                raise ProblemError(f"Strategy.{name} must be None or an integer >= 0 (a "
+                                   f"ByLinks: each), got {value!r}")
         if self.mesh_tolerance is not None and not (
                 isinstance(self.mesh_tolerance, int | float)
                 and math.isfinite(self.mesh_tolerance) and self.mesh_tolerance > 0):
@@ -467,6 +477,10 @@ class Strategy:
         (its sine mode-2 weight -10.1), which no out-and-back winding perturbed at random
         reaches."""
         return _by_links(self.s_windings, problem, (1.5, -1.5), ())
+
+    def shoulder_starts_for(self, problem) -> int:
+        """``shoulder_starts``, or by default none (measured: docs/benchmarks.md, stop 47)."""
+        return _by_links(self.shoulder_starts, problem, 0, 0)
 
     def pumps(self, problem) -> bool:
         """``pumping_starts``, or by default for more than two links. Measured
@@ -546,14 +560,14 @@ class Strategy:
 
     def starts_for(self, problem) -> int:
         """The first round's starts: :meth:`first_elbow_starts`, plus one per
-        :meth:`s_windings_for` entry, plus two per
+        :meth:`s_windings_for` entry, plus :meth:`shoulder_starts_for`, plus two per
         ``elbow_windings`` entry for every elbow beyond the first, plus with
         ``pumping_starts`` two per pumping law (:meth:`starts`)."""
         return self._perturbed_starts(problem) + len(self.pumping_laws(problem))
 
     def _perturbed_starts(self, problem) -> int:
         further = max(0, problem.params.n_links - 2)
-        return (self._first_elbow_all(problem)
+        return (self._first_elbow_all(problem) + self.shoulder_starts_for(problem)
                 + 2 * len(self.elbow_windings) * further)
 
     def _first_elbow_all(self, problem) -> int:
@@ -687,7 +701,8 @@ class Strategy:
 
     def starts(self, problem, first: int, count: int) -> list[Start]:
         """Starts ``first .. first + count - 1``: ``seed_starts`` winding the first elbow,
-        then its ``s_windings`` (unperturbed), then, with more links, each further elbow's
+        then its ``s_windings`` (unperturbed), then the ``shoulder_starts``
+        (:meth:`shoulder_start`), then, with more links, each further elbow's
         ``elbow_windings`` starts (fixed, then with the duration continuation), then the
         first elbow's again (the retry rounds).
         Every other pair of the first elbow's starts has the duration continuation; for a
@@ -697,7 +712,8 @@ class Strategy:
         first_elbow = self._first_elbow_all(problem)
         s_windings = self.s_windings_for(problem)
         s_range = range(first_elbow - len(s_windings), first_elbow)
-        further_elbows = range(first_elbow, self._perturbed_starts(problem))
+        shoulders = range(first_elbow, first_elbow + self.shoulder_starts_for(problem))
+        further_elbows = range(shoulders.stop, self._perturbed_starts(problem))
         per_elbow = 2 * len(self.elbow_windings)
         pumping_range = range(self._perturbed_starts(problem), self.starts_for(problem))
         pumping = self.pumping_starts_at(problem, pumping_range.start) if pumping_range else []
@@ -705,8 +721,11 @@ class Strategy:
             if j in pumping_range:
                 out.append(pumping[j - pumping_range.start])
                 continue
+            if j in shoulders:
+                out.append(self.shoulder_start(problem, j, j - shoulders.start))
+                continue
             if j in further_elbows:
-                k = j - first_elbow
+                k = j - further_elbows.start
                 joint, rest = 2 + k // per_elbow, k % per_elbow
                 winding = self.elbow_windings[rest % len(self.elbow_windings)]
                 pair = rest // len(self.elbow_windings)
@@ -726,6 +745,23 @@ class Strategy:
             out.append(Start(j, winding, duration, free=free, joint=joint, **shaped))
         return out
 
+    def shoulder_start(self, problem, index: int, k: int) -> Start:
+        """Shoulder start ``k`` (0-based) of the :attr:`shoulder_starts`, numbered ``index``:
+        the shoulder a revolution out and back toward the goal's side (the sign of its goal
+        angle; +1 where that is 0), the first elbow against it; unperturbed if ``k`` is 0;
+        with the duration continuation (a free duration: at the middle of its interval) if
+        ``k`` is even, else fixed (at its longest)."""
+        side = problem.x_goal[0] - problem.x_start[0]
+        winding = -1 if side < 0 else 1
+        duration, free = None, False
+        if problem.duration is None:
+            duration = (problem.max_duration if k % 2
+                        else 0.5 * (problem.min_duration + problem.max_duration))
+        else:
+            free = self.duration_continuation is not None and k % 2 == 0
+        return Start(index, winding, duration, free=free, joint=0, counter=True,
+                     perturbed=k > 0)
+
     def direct(self) -> list[Start]:
         """The :attr:`direct_starts`: ``direct 1 .. direct_starts``, at the limits."""
         return [Start(k, at_limits=True, direct=True) for k in range(1, self.direct_starts + 1)]
@@ -740,6 +776,8 @@ class Strategy:
         if elbows <= 1:
             return out
         for k, s in enumerate(out):
+            if s.counter:  # a shoulder start turns the shoulder, whatever the elbows
+                continue
             joint = 1 + s.index % elbows
             windings = self.windings if joint == 1 else self.elbow_windings or (0,)
             out[k] = replace(s, joint=joint,
@@ -902,7 +940,8 @@ def initial_guess(problem, start: Start, knots: int,
     ``sum_k a_jik sin(k pi s)``, k = 1..3, s = t/T, on each angle (weights ``a ~ N(0, 1)``,
     drawn in start order from ``seed``, so start j's guess never depends on how many starts
     run; none where ``start.perturbed`` is False); plus ``2 pi winding sin(mode pi s)`` on
-    joint ``start.joint`` (``start.mode``). Speeds are the time derivative.
+    joint ``start.joint`` (``start.mode``), and minus it on the next joint where
+    ``start.counter``. Speeds are the time derivative.
     """
     n = problem.params.n_links
     T = start.duration or problem.nominal_duration
@@ -916,8 +955,10 @@ def initial_guess(problem, start: Start, knots: int,
         add_sine_modes(q.T, qd.T, t, weights)  # (K, n) views of the (n, K) arrays
     if start.winding and n > 1:
         w = start.mode * np.pi
-        q[start.joint] += 2 * np.pi * start.winding * np.sin(w * s)
-        qd[start.joint] += 2 * np.pi * start.winding * w / T * np.cos(w * s)
+        turns = start.joint + 1 if start.counter and start.joint + 1 < n else start.joint
+        sign = np.array([1.0, -1.0])[:turns - start.joint + 1, None]
+        q[start.joint:turns + 1] += sign * 2 * np.pi * start.winding * np.sin(w * s)
+        qd[start.joint:turns + 1] += sign * 2 * np.pi * start.winding * w / T * np.cos(w * s)
     qdd = np.gradient(qd, t, axis=1)
     return PiecewisePolynomial.CubicHermite(t, np.vstack([q, qd]), np.vstack([qd, qdd]))
 
