@@ -108,18 +108,18 @@ class Start:
     """An initial guess (rad, rad/s against s): the straight line from hanging to upright
     (``index`` 0, or any ``index`` where ``perturbed`` is False) or its smooth perturbation
     number ``index``, plus ``winding`` extra revolutions of joint ``joint`` (0-based; 1: the
-    first elbow) in sine mode ``mode``: ``2 pi winding sin(mode pi t/T)`` (1: out and back;
-    2: S-shaped, one way and then the other); ``counter``: joint ``joint + 1`` turns back
-    as much, so that the links beyond it keep their line (a shoulder turn: the first link
-    alone goes round); over ``duration`` s (None: the problem's nominal duration); ``retry``: one of the retry round
-    (a longer seed budget); ``free``: its path leaves a fixed duration free at first
+    first elbow) in sine mode ``mode``: ``2 pi winding sin(mode pi t/T)`` (1: out and back; 2:
+    S-shaped, one way and then the other); ``counter``: joint ``joint + 1`` turns back as much,
+    so that the links beyond it keep their line (a shoulder turn: the first link alone goes
+    round); over ``duration`` s (None: the problem's nominal duration); ``retry``: one of the
+    retry round (a longer seed budget); ``free``: its path leaves a fixed duration free at first
     (``Strategy.duration_continuation``); ``at_limits``: its path solves at the chain's own
-    effort limits from the seed on (no continuation in the limit); ``continuation``: the
-    effort limits' scales its path goes through (None: the strategy's first,
-    ``Strategy.continuations_for``); ``pump``: the guess is that energy-pumping rollout
-    instead of the straight line and its perturbation (its winding added alike); ``direct``:
-    one of ``Strategy.direct_starts``, its perturbation drawn from a stream of its own and
-    solved at once on the problem's grid at the limits (labelled ``direct k``)."""
+    effort limits from the seed on (no continuation in the limit); ``continuation``: the effort
+    limits' scales its path goes through (None: the strategy's first,
+    ``Strategy.continuations_for``); ``pump``: the guess is that energy-pumping rollout instead
+    of the straight line and its perturbation (its winding added alike); ``direct``: one of
+    ``Strategy.direct_starts``, its perturbation drawn from a stream of its own and solved at
+    once on the problem's grid at the limits (labelled ``direct k``)."""
 
     index: int
     winding: float = 0
