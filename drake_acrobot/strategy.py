@@ -178,8 +178,8 @@ class Strategy:
             line, unperturbed, plus ``2 pi a sin(2 pi t/T)`` on the first elbow (``a``
             revolutions one way, then back through hanging the other way), with the duration
             continuation of every other pair alike; None: :meth:`s_windings_for`.
-        shoulder_starts: after those, this many starts turning the shoulder a revolution out
-            and back toward the goal's side, the first elbow turned against it so that the
+        shoulder_starts: after those, this many starts turning the shoulder a revolution
+            further out and back (:meth:`shoulder_start`), the first elbow against it so that the
             links beyond the first keep their line (``Start.counter``: the first link alone
             goes round); the first unperturbed, the others perturbed, the first and every
             other one after it with the duration continuation (a free duration's at the middle
@@ -747,20 +747,17 @@ class Strategy:
 
     def shoulder_start(self, problem, index: int, k: int) -> Start:
         """Shoulder start ``k`` (0-based) of the :attr:`shoulder_starts`, numbered ``index``:
-        the shoulder a revolution out and back toward the goal's side (the sign of its goal
-        angle; +1 where that is 0), the first elbow against it; unperturbed if ``k`` is 0;
-        with the duration continuation (a free duration: at the middle of its interval) if
-        ``k`` is even, else fixed (at its longest)."""
-        side = problem.x_goal[0] - problem.x_start[0]
-        winding = -1 if side < 0 else 1
+        the shoulder a revolution further out and back (``q1 = pi s + 2 pi sin(pi s)``, s =
+        t/T, up to ``pi / 2 + 2 pi`` at mid-time), the first elbow against it; unperturbed if
+        ``k`` is 0; with the duration continuation (a free duration: at the middle of its
+        interval) if ``k`` is even, else fixed (at its longest)."""
         duration, free = None, False
         if problem.duration is None:
             duration = (problem.max_duration if k % 2
                         else 0.5 * (problem.min_duration + problem.max_duration))
         else:
             free = self.duration_continuation is not None and k % 2 == 0
-        return Start(index, winding, duration, free=free, joint=0, counter=True,
-                     perturbed=k > 0)
+        return Start(index, 1, duration, free=free, joint=0, counter=True, perturbed=k > 0)
 
     def direct(self) -> list[Start]:
         """The :attr:`direct_starts`: ``direct 1 .. direct_starts``, at the limits."""

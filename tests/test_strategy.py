@@ -633,6 +633,9 @@ def test_continuations_by_links_pick_the_chains_own():
     (dict(direct_starts=True), "direct_starts"),
     (dict(triage=-1), "triage"), (dict(triage=True), "triage"), (dict(triage=2.0), "triage"),
     (dict(triage=ByLinks(4, -1)), "triage"),
+    (dict(shoulder_starts=-1), "shoulder_starts"), (dict(shoulder_starts=True), "shoulder_st"),
+    (dict(shoulder_starts=1.5), "shoulder_starts"),
+    (dict(shoulder_starts=ByLinks(3, -2)), "shoulder_starts"),
 ])
 def test_bad_strategies(kwargs, words):
     with pytest.raises(ProblemError, match=words):
@@ -791,6 +794,50 @@ def test_s_windings_wind_the_elbow_one_way_then_the_other_from_the_straight_line
         assert np.isclose(x[0], x_line[0])  # the shoulder as the straight line's
     assert np.isclose(guess.value(0.0).ravel()[3] - line.value(0.0).ravel()[3],
                       -2 * np.pi * 1.5 * 2 * np.pi / T)  # the elbow speed its derivative
+
+
+def test_shoulder_starts_turn_the_first_link_alone_round_the_others_keep_their_line():
+    strategy = Strategy(shoulder_starts=3, pumping_starts=False)
+    starts = strategy.starts(PROBLEM, 0, strategy.starts_for(PROBLEM))
+    assert strategy.starts_for(PROBLEM) == 8 + 3 and len(starts) == 11
+    shoulders = [s for s in starts if s.counter]
+    # after the first elbow's and the S-shaped starts; the first unperturbed; the first and
+    # every other one after it with the duration continuation
+    assert [(s.index, s.joint, s.winding, s.perturbed, s.free) for s in shoulders] == [
+        (8, 0, 1, False, True), (9, 0, 1, True, False), (10, 0, 1, True, True)]
+    assert "shoulder +1 turn, the elbow against it, unperturbed" in shoulders[0].label
+    T = PROBLEM.nominal_duration
+    line = initial_guess(PROBLEM, Start(0), 21)  # knots at every quarter of T
+    guess = initial_guess(PROBLEM, shoulders[0], 21)
+    for t in (0.0, T / 4, T / 2, T):
+        x, x_line = guess.value(t).ravel(), line.value(t).ravel()
+        turn = 2 * np.pi * np.sin(np.pi * t / T)
+        assert np.allclose(x[:2] - x_line[:2], [turn, -turn], atol=1e-9)
+        assert np.isclose(x[0] + x[1], x_line[0] + x_line[1])  # the last link's line
+    speed = 2 * np.pi * np.pi / T  # at t = 0, the derivative of the turn
+    assert np.allclose(guess.value(0.0).ravel()[2:] - line.value(0.0).ravel()[2:],
+                       [speed, -speed])
+    # a perturbed one: the same perturbation as its index's, turned alike
+    plain = initial_guess(PROBLEM, replace(shoulders[1], winding=0), 11).value(T / 2).ravel()
+    turned = initial_guess(PROBLEM, shoulders[1], 11).value(T / 2).ravel()
+    assert np.allclose(turned[:2] - plain[:2], [2 * np.pi, -2 * np.pi])
+    # with more links, the links beyond the second keep their angles too; the budget's
+    # starts, which turn other elbows in turn, leave the shoulder starts as they are
+    three = SwingUpProblem(default_params(3), knots=41)
+    shoulder = strategy.shoulder_start(three, 10, 0)
+    x = initial_guess(three, shoulder, 11).value(2.0).ravel()
+    x_line = initial_guess(three, Start(0), 11).value(2.0).ravel()
+    assert np.allclose(x[:3] - x_line[:3], [2 * np.pi, -2 * np.pi, 0.0])
+    assert Strategy(shoulder_starts=ByLinks(3, 1)).starts_for(three) == 30 + 1
+    budget = [s for s in Strategy(shoulder_starts=ByLinks(0, 2), pumping_starts=False)
+              .budget_starts_at(three, 0, 14 + 2) if s.counter]
+    assert [(s.joint, s.winding) for s in budget] == [(0, 1), (0, 1)]
+    # a free duration's: at the middle of its interval, then at its longest
+    free = SwingUpProblem(default_params(2), duration=None, min_duration=2.0, max_duration=6.0)
+    assert [(s.duration, s.free) for s in strategy.starts(free, 8, 3)] == [
+        (4.0, False), (6.0, False), (4.0, False)]
+    # none by default, for any chain
+    assert Strategy().shoulder_starts_for(PROBLEM) == Strategy().shoulder_starts_for(three) == 0
 
 
 def test_basin_hopping_shakes_the_cheapest_and_follows_a_cheaper_landing(monkeypatch):
