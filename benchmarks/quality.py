@@ -71,6 +71,7 @@ DEEP = Strategy(seed_starts=48, rank_candidates=12, local_rounds=4, local_optima
                 hops=80, polish_candidates=6)
 FINE = 8  # the fine grid's segments per segment of the problem's
 ACCURATE = 1e-3  # rad, rad/s: a fine-grid plan whose every segment lands within this
+STEPPED_ITERATIONS = 5000  # IPOPT's cap per grid of the stepped re-solve (accurate_knots)
 
 
 def accurate_cost(problem, plan) -> tuple[float, float]:
@@ -128,20 +129,40 @@ def accurate(problem, t, x, u) -> tuple[float, float]:
 
 def accurate_knots(problem, t, x, u) -> tuple[float, float, tuple | None]:
     """:func:`accurate`, and the fine grid's knots (t, x, u) it measured (None if its
-    re-solve failed)."""
+    re-solve failed). Where both miss, the fine grid is reached in steps instead, twice the
+    segments at a time, each warm-started from the last (measured: random acrobot 12's
+    shoulder-round optimum of 129.90 on 97 knots, whose direct re-solves on 769 and 1537
+    knots fail, re-solves through 193 and 385 to 126.747, every segment within 1.3e-4)."""
     best = _resolved(problem, t, x, u, FINE)
     if best[1] > ACCURATE:
         best = min(best, _resolved(problem, t, x, u, 2 * FINE), key=lambda r: r[1])
+    if best[1] > ACCURATE:
+        best = min(best, _stepped(problem, t, x, u, FINE), key=lambda r: r[1])
     return best
 
 
-def _resolved(problem, t, x, u, fine: int) -> tuple[float, float, tuple | None]:
+def _stepped(problem, t, x, u, fine: int) -> tuple[float, float, tuple | None]:
+    """The re-solve of :func:`_resolved` on ``fine`` times the segments, through every
+    doubling of them on the way (``fine`` a power of two), each capped at
+    ``STEPPED_ITERATIONS``."""
+    factor = 2
+    while factor <= fine:
+        out = _resolved(problem, t, x, u, 2, max_iterations=STEPPED_ITERATIONS)
+        if out[2] is None:
+            return out
+        t, x, u = out[2]
+        factor *= 2
+    return out
+
+
+def _resolved(problem, t, x, u, fine: int, max_iterations: int = 1000
+              ) -> tuple[float, float, tuple | None]:
     fixed = replace(problem, duration=float(t[-1]), min_duration=None, max_duration=None,
                     duration_weight=0.0)
     knots = fine * (len(t) - 1) + 1
     program = HermiteSimpson(fixed, knots)
     program.set_initial_trajectory(*hermite_trajectories(problem.params, t, x, u))
-    out = solve_program(program.prog, "ipopt", max_iterations=1000, tolerance=1e-9,
+    out = solve_program(program.prog, "ipopt", max_iterations=max_iterations, tolerance=1e-9,
                         warm_start=True)
     t, x, u = program.samples(out.result)
     if not out.success:
