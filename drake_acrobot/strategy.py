@@ -479,8 +479,13 @@ class Strategy:
         return _by_links(self.s_windings, problem, (1.5, -1.5), ())
 
     def shoulder_starts_for(self, problem) -> int:
-        """``shoulder_starts``, or by default none (measured: docs/benchmarks.md, stop 47)."""
-        return _by_links(self.shoulder_starts, problem, 0, 0)
+        """``shoulder_starts``, or by default 3 for 2 links and none for more (not measured
+        there). Measured (docs/benchmarks.md, stop 47): random acrobots 12 and 14, whose
+        second links are long and heavy, have optima that turn the first link a revolution
+        round (126.75 and 45.16, 0.78 and 0.48 of the cheapest the default found before);
+        with these starts the default finds both at seed 0 (random 14 at seeds 1-3 too), every
+        other row of the quality table as before, in 1.17 times the wall time per row."""
+        return _by_links(self.shoulder_starts, problem, 3, 0)
 
     def pumps(self, problem) -> bool:
         """``pumping_starts``, or by default for more than two links. Measured
@@ -902,7 +907,8 @@ limit alone the 6 s plan ends 7.4 % above its best known, from 3x alone two rand
 lose their best plans (one its only one); both plan the 4 s and 6 s within 1 % in 1.1-1.8
 times the iterations. At 4 links both cost 1.9 times the iterations for 1.7 % less effort."""
 
-QUICK = Strategy(seed_starts=6, s_windings=(), continuations=QUICK_CONTINUATIONS,
+QUICK = Strategy(seed_starts=6, s_windings=(), shoulder_starts=0,
+                 continuations=QUICK_CONTINUATIONS,
                  local_rounds=ByLinks(two=2, more=0), rank_candidates=2, polish_candidates=1,
                  pumping_starts=False, retry_rounds=1)
 """Fewer starts, fewer effort-limit continuations (``QUICK_CONTINUATIONS``), local search at 2

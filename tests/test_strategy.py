@@ -30,7 +30,8 @@ from drake_acrobot.transcription import input_scale
 
 PROBLEM = SwingUpProblem(default_params(2), knots=41, duration=4.0)
 SCRIPTED = dict(mesh_tolerance=None, workers=1, windings=(0,),  # the flow alone, plain labels
-                s_windings=(), duration_continuation=None, continuations=((None, 1.0),),
+                s_windings=(), shoulder_starts=0, duration_continuation=None,
+                continuations=((None, 1.0),),
                 pumping_starts=False, least_effort_starts=0)  # its solves are not scripted
 
 
@@ -467,7 +468,7 @@ def _scripted_mesh(monkeypatch, meets):
 
 
 DENSE = dict(seed_starts=2, local_rounds=0, workers=1, windings=(0,), s_windings=(),
-             duration_continuation=None, continuations=((None, 1.0),),
+             shoulder_starts=0, duration_continuation=None, continuations=((None, 1.0),),
              reject_miss=None)  # the scripted knots are no trajectory of the model
 
 
@@ -578,7 +579,7 @@ def test_quick_is_a_smaller_strategy():
             problem, 0, strategy.starts_for(problem))))
 
     three = SwingUpProblem(default_params(3), knots=41)
-    assert paths(QUICK, PROBLEM) == 12 and paths(Strategy(), PROBLEM) == 24
+    assert paths(QUICK, PROBLEM) == 12 and paths(Strategy(), PROBLEM) == 33
     assert QUICK.continuations_for(PROBLEM) == ((None, 1.0), (3.0, 1.0))
     assert paths(QUICK, three) < paths(Strategy(), three)
     assert QUICK.continuations_for(three) == ((None, 1.0),)  # longer chains: from no limit
@@ -744,11 +745,12 @@ def test_longer_chains_wind_every_further_elbow_both_ways():
     strategy = Strategy()
     # the first elbow's starts: 6 for 2 links, 10 for more (Strategy.first_elbow_starts);
     # for more, 16 pumping starts too (4 sign patterns x 2 blends x 2 windings)
-    # plus, for 2 links, the two S-shaped ones (Strategy.s_windings_for)
-    assert strategy.starts_for(PROBLEM) == 8 and strategy.starts_for(three) == 14 + 16
+    # plus, for 2 links, the two S-shaped ones (Strategy.s_windings_for) and the three
+    # shoulder starts (Strategy.shoulder_starts_for)
+    assert strategy.starts_for(PROBLEM) == 11 and strategy.starts_for(three) == 14 + 16
     assert strategy.starts_for(SwingUpProblem(default_params(4), knots=41)) == 18 + 16
     assert Strategy(seed_starts=3, pumping_starts=False).starts_for(three) == 7
-    assert Strategy(pumping_starts=True).starts_for(PROBLEM) == 8 + 8
+    assert Strategy(pumping_starts=True).starts_for(PROBLEM) == 11 + 8
     # more links also rank more, retime one optimum from each of three starts
     assert [(s.rank_candidates_for(p), s.local_optima_for(p), s.follows_lineages(p))
             for s in (strategy, Strategy(rank_candidates=5, local_optima=1,
@@ -774,12 +776,13 @@ def test_longer_chains_wind_every_further_elbow_both_ways():
     # the retry round goes on with the first elbow's starts
     assert [s.joint for s in strategy.starts(three, 30, 3)] == [1, 1, 1]
     assert {(s.joint, s.winding) for s in strategy.starts(PROBLEM, 0, 10)} == {
-        (1, 0), (1, 1), (1, 1.5), (1, -1.5)}
+        (1, 0), (1, 1), (1, 1.5), (1, -1.5), (0, 1)}
+    assert [s.joint for s in strategy.starts(PROBLEM, 11, 2)] == [1, 1]  # and the retry
     assert Strategy(s_windings=(2.0,)).starts_for(three) == 31  # S-starts where set
 
 
 def test_s_windings_wind_the_elbow_one_way_then_the_other_from_the_straight_line():
-    starts = Strategy().starts(PROBLEM, 0, 10)
+    starts = Strategy(shoulder_starts=0).starts(PROBLEM, 0, 10)
     s_starts = [s for s in starts if s.mode == 2]
     assert [(s.index, s.winding, s.perturbed, s.free) for s in s_starts] == [
         (6, 1.5, False, True), (7, -1.5, False, True)]  # pair 3: the duration continuation
@@ -836,8 +839,9 @@ def test_shoulder_starts_turn_the_first_link_alone_round_the_others_keep_their_l
     free = SwingUpProblem(default_params(2), duration=None, min_duration=2.0, max_duration=6.0)
     assert [(s.duration, s.free) for s in strategy.starts(free, 8, 3)] == [
         (4.0, False), (6.0, False), (4.0, False)]
-    # none by default, for any chain
-    assert Strategy().shoulder_starts_for(PROBLEM) == Strategy().shoulder_starts_for(three) == 0
+    # by default three for 2 links, none for more
+    assert Strategy().shoulder_starts_for(PROBLEM) == 3
+    assert Strategy().shoulder_starts_for(three) == 0
 
 
 def test_basin_hopping_shakes_the_cheapest_and_follows_a_cheaper_landing(monkeypatch):

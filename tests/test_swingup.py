@@ -25,8 +25,8 @@ from drake_acrobot.swingup import (
 
 # A small problem every solver handles in a few seconds: 2 links, 11 knots, 4 s, |u| <= 10.
 SMALL = SwingUpProblem(default_params(2), knots=11)
-FAST = Strategy(seed_starts=4, s_windings=(), mesh_tolerance=None,  # uniform knots, no search
-                local_rounds=0)
+FAST = Strategy(seed_starts=4, s_windings=(), shoulder_starts=0,  # uniform knots, no search
+                mesh_tolerance=None, local_rounds=0)
 
 
 @pytest.fixture(scope="module")
