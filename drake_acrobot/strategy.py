@@ -958,10 +958,13 @@ def initial_guess(problem, start: Start, knots: int,
         add_sine_modes(q.T, qd.T, t, weights)  # (K, n) views of the (n, K) arrays
     if start.winding and n > 1:
         w = start.mode * np.pi
-        turns = start.joint + 1 if start.counter and start.joint + 1 < n else start.joint
-        sign = np.array([1.0, -1.0])[:turns - start.joint + 1, None]
-        q[start.joint:turns + 1] += sign * 2 * np.pi * start.winding * np.sin(w * s)
-        qd[start.joint:turns + 1] += sign * 2 * np.pi * start.winding * w / T * np.cos(w * s)
+        turn = 2 * np.pi * start.winding * np.sin(w * s)
+        rate = 2 * np.pi * start.winding * w / T * np.cos(w * s)
+        q[start.joint] += turn
+        qd[start.joint] += rate
+        if start.counter and start.joint + 1 < n:  # the next joint against it
+            q[start.joint + 1] -= turn
+            qd[start.joint + 1] -= rate
     qdd = np.gradient(qd, t, axis=1)
     return PiecewisePolynomial.CubicHermite(t, np.vstack([q, qd]), np.vstack([qd, qdd]))
 
