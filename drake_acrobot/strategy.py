@@ -739,13 +739,7 @@ class Strategy:
                 if j in s_range:
                     winding = s_windings[j - s_range.start]
                 pair = (j // len(self.windings)) % 2
-            duration, free = None, False
-            if problem.duration is None:
-                spread = (problem.max_duration, 0.5 * (problem.min_duration
-                                                       + problem.max_duration))
-                duration = spread[pair]
-            else:
-                free = self.duration_continuation is not None and pair == 1
+            duration, free = self._timing(problem, pair)
             shaped = {"mode": 2, "perturbed": False} if j in s_range else {}
             out.append(Start(j, winding, duration, free=free, joint=joint, **shaped))
         return out
@@ -756,13 +750,17 @@ class Strategy:
         t/T, up to ``pi / 2 + 2 pi`` at mid-time), the first elbow against it; unperturbed if
         ``k`` is 0; with the duration continuation (a free duration: at the middle of its
         interval) if ``k`` is even, else fixed (at its longest)."""
-        duration, free = None, False
-        if problem.duration is None:
-            duration = (problem.max_duration if k % 2
-                        else 0.5 * (problem.min_duration + problem.max_duration))
-        else:
-            free = self.duration_continuation is not None and k % 2 == 0
+        duration, free = self._timing(problem, pair=(k + 1) % 2)
         return Start(index, 1, duration, free=free, joint=0, counter=True, perturbed=k > 0)
+
+    def _timing(self, problem, pair: int) -> tuple[float | None, bool]:
+        """(duration, free) of a start of ``pair`` 0 or 1: a free duration's at its longest
+        (0) or the middle of its interval (1); a fixed one's with the duration continuation
+        for pair 1."""
+        if problem.duration is None:
+            return (problem.max_duration if pair == 0
+                    else 0.5 * (problem.min_duration + problem.max_duration)), False
+        return None, self.duration_continuation is not None and pair == 1
 
     def direct(self) -> list[Start]:
         """The :attr:`direct_starts`: ``direct 1 .. direct_starts``, at the limits."""
