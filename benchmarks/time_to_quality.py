@@ -17,7 +17,9 @@ accurate optimum known: ``--target``, else the row's stored knots in
   smooth perturbations, N(0, 1) rad on 3 sine modes per angle, seeded; with ``--free LO HI``
   the duration is one more variable, each start's drawn uniformly in [LO, HI]), each solve timed
   (CasADi's build included); a solve hits if its accurate cost is within 1 % of the target.
-  Its expected time to quality is the total solve time over the hits ("never" without one);
+  Its expected time to quality is the total solve time over the hits ("never" without one),
+  printed with its 95 % interval (the hit rate's exact binomial interval: with few hits
+  the estimate is loose, so run more ``--starts``);
 * CasADi with the package's Hessian (``--peers casadi-lbfgs``): the same, but IPOPT on its
   limited-memory quasi-Newton approximation with the package's tolerances, as Drake runs the
   package's IPOPT (Drake hands its solvers no Hessian): the expert's multi-start without the
@@ -196,6 +198,50 @@ def peer_time(name, problem, within, starts, seed):
     return total, hits, best, plans
 
 
+def _binomial_tail(k: int, n: int, p: float, upper: bool) -> float:
+    """P(X >= k) (``upper``) or P(X <= k) for X ~ Binomial(n, p), summed in logs."""
+    terms = range(k, n + 1) if upper else range(0, k + 1)
+    if p <= 0.0 or p >= 1.0:
+        edge = 0 if p <= 0.0 else n
+        return float(edge in terms)
+    return sum(math.exp(math.lgamma(n + 1) - math.lgamma(j + 1) - math.lgamma(n - j + 1)
+                        + j * math.log(p) + (n - j) * math.log1p(-p)) for j in terms)
+
+
+def hit_rate_interval(hits: int, starts: int, confidence: float = 0.95) -> tuple[float, float]:
+    """Clopper-Pearson (exact binomial) interval of a peer's chance per start of a hit, from
+    ``hits`` of ``starts`` (each bound by bisection on the binomial tail)."""
+    if not 0 <= hits <= starts or starts < 1:
+        raise ValueError(f"hits must be within 0..starts and starts >= 1, got {hits}/{starts}")
+    alpha = (1.0 - confidence) / 2
+
+    def solve(upper: bool) -> float:
+        lo, hi = 0.0, 1.0
+        for _ in range(100):  # the tail is monotonic in p
+            mid = 0.5 * (lo + hi)
+            tail = _binomial_tail(hits, starts, mid, upper)
+            # P(X >= k) grows with p; P(X <= k) shrinks with it.
+            if (tail < alpha) == upper:
+                lo = mid
+            else:
+                hi = mid
+        return 0.5 * (lo + hi)
+
+    low = 0.0 if hits == 0 else solve(upper=True)
+    high = 1.0 if hits == starts else solve(upper=False)
+    return low, high
+
+
+def expected_interval(total: float, hits: int, starts: int,
+                      confidence: float = 0.95) -> tuple[float, float]:
+    """(low, high) s of a peer's expected time to a hit, ``total / hits``: the mean time per
+    start over the hit rate's :func:`hit_rate_interval` (high inf where it may be 0). With one
+    hit in 24 starts it spans 0.2 to 40 times the estimate: a ratio on one hit says little."""
+    low, high = hit_rate_interval(hits, starts, confidence)
+    mean = total / starts
+    return mean / high, (math.inf if low == 0.0 else mean / low)
+
+
 def ratio(ours: float, peer: float) -> str:
     """The ratio of two times to quality, saying which side never got there (nan: that side
     was not run, ``--repeats 0`` or ``--starts 0``)."""
@@ -208,6 +254,22 @@ def ratio(ours: float, peer: float) -> str:
     if math.isinf(ours):
         return "inf (the package never)"
     return f"{ours / peer:.2f}"
+
+
+def interval(total: float, hits: int, starts: int) -> str:
+    """The 95 % interval of the peer's expected time, as the summary prints it."""
+    if starts < 1:
+        return ""
+    low, high = expected_interval(total, hits, starts)
+    return f" (95 %: {low:.2f}-{'inf' if math.isinf(high) else f'{high:.2f}'} s)"
+
+
+def interval_ratio(ours: float, total: float, hits: int, starts: int) -> str:
+    """The package's time over the ends of that interval (the ratio's own 95 % range)."""
+    if starts < 1 or not math.isfinite(ours):
+        return ""
+    low, high = expected_interval(total, hits, starts)
+    return f" (95 %: {ours / high:.2f}-{ours / low:.2f})"
 
 
 def note_chain(args, parser) -> tuple[str, SwingUpProblem]:
@@ -308,8 +370,9 @@ def main(argv=None) -> int:
         t_peer = total / hits if hits else (float("inf") if args.starts else math.nan)
         scored = ("nothing to score" if math.isnan(target) else
                   f"{hits}/{args.starts} starts within, expected "
-                  f"{'never' if not hits else f'{t_peer:.2f} s'}; ratio package/{peer} "
-                  f"{ratio(t_ours, t_peer)}")
+                  f"{'never' if not hits else f'{t_peer:.2f} s'}"
+                  f"{interval(total, hits, args.starts)}; ratio package/{peer} "
+                  f"{ratio(t_ours, t_peer)}{interval_ratio(t_ours, total, hits, args.starts)}")
         summary.append(f"# {peer}: planned from {plans}/{args.starts} starts (cheapest "
                        f"{best:.3f}), {total:.2f} s in all; {scored}")
     print("\n".join(summary))

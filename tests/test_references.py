@@ -1,6 +1,7 @@
 """The stored best-known knots of ``benchmarks/reference/`` belong to the rows that read them."""
 
 import argparse
+import math
 import sys
 from dataclasses import replace
 from pathlib import Path
@@ -245,6 +246,39 @@ def test_the_iteration_cost_reads_ipopts_own_and_the_evaluations_time_per_iterat
 def test_the_time_to_quality_ratio_says_which_side_never_got_there_or_did_not_run(
         ours, peer, expected):
     assert time_to_quality.ratio(ours, peer) == expected
+
+
+@pytest.mark.parametrize("hits, starts", [(0, 24), (1, 24), (4, 24), (3, 96), (24, 24)])
+def test_the_peers_hit_rate_interval_is_the_exact_binomial_one(hits, starts):
+    low, high = time_to_quality.hit_rate_interval(hits, starts)
+    assert low <= hits / starts <= high
+
+    def tail(p, upper):  # summed here with integer binomial coefficients
+        js = range(hits, starts + 1) if upper else range(hits + 1)
+        return sum(math.comb(starts, j) * p**j * (1 - p)**(starts - j) for j in js)
+
+    # No hit: the upper bound is 1 - 0.025^(1/n); every start a hit: the lower, 0.025^(1/n).
+    if hits == 0:
+        assert low == 0.0 and high == pytest.approx(1 - 0.025 ** (1 / starts))
+    if hits == starts:
+        assert high == 1.0 and low == pytest.approx(0.025 ** (1 / starts))
+    if 0 < hits:
+        assert tail(low, upper=True) == pytest.approx(0.025, rel=1e-6)
+    if hits < starts:
+        assert tail(high, upper=False) == pytest.approx(0.025, rel=1e-6)
+
+
+def test_the_peers_expected_time_interval_holds_its_estimate_and_narrows_with_more_starts():
+    # 1 hit in 24 starts of 0.4 s against 4 in 96: the same estimate, 9.6 s.
+    few = time_to_quality.expected_interval(9.6, 1, 24)
+    many = time_to_quality.expected_interval(38.4, 4, 96)
+    assert few[0] < 9.6 < few[1] and many[0] < 9.6 < many[1]
+    assert few[0] < many[0] and many[1] < few[1]
+    assert time_to_quality.expected_interval(9.6, 0, 24)[1] == math.inf
+    assert "95 %" in time_to_quality.interval(9.6, 1, 24)
+    assert time_to_quality.interval(0.0, 0, 0) == ""
+    with pytest.raises(ValueError, match="hits"):
+        time_to_quality.hit_rate_interval(3, 2)
 
 
 def test_the_goal_search_scores_its_cheapest_accurate_goal_against_the_notes_goal():
