@@ -479,12 +479,13 @@ class Strategy:
         return _by_links(self.s_windings, problem, (1.5, -1.5), ())
 
     def shoulder_starts_for(self, problem) -> int:
-        """``shoulder_starts``, or by default 3 for 2 links and none for more (not measured
-        there). Measured (docs/benchmarks.md, stop 47): random acrobots 12 and 14, whose
-        second links are long and heavy, have optima that turn the first link a revolution
-        round (126.75 and 45.16, 0.78 and 0.48 of the cheapest the default found before);
-        with these starts the default finds both at seed 0 (random 14 at seeds 1-3 too), every
-        other row of the quality table as before, in 1.17 times the wall time per row."""
+        """``shoulder_starts``, or by default 3 for 2 links and none for more. Measured
+        (docs/benchmarks.md, stop 47): random acrobots 12 and 14, whose second links are long
+        and heavy, have optima that turn the first link a revolution round (126.75 and 45.16,
+        0.78 and 0.48 of the cheapest the default found before); with these starts the default
+        finds both at seed 0 (random 14 at seeds 1-3 too), every other row of the quality table
+        as before, in 1.17 times the wall time per row. With 3 to 5 links (stop 48) they found
+        nothing cheaper, and the 3-link 4 s and the 4-link chain ended dearer."""
         return _by_links(self.shoulder_starts, problem, 3, 0)
 
     def pumps(self, problem) -> bool:
