@@ -269,6 +269,8 @@ def interval_ratio(ours: float, total: float, hits: int, starts: int) -> str:
     if starts < 1 or not math.isfinite(ours):
         return ""
     low, high = expected_interval(total, hits, starts)
+    if not low > 0.0:  # the peer took no time at all: no ratio
+        return ""
     return f" (95 %: {ours / high:.2f}-{ours / low:.2f})"
 
 

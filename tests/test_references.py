@@ -277,6 +277,8 @@ def test_the_peers_expected_time_interval_holds_its_estimate_and_narrows_with_mo
     assert time_to_quality.expected_interval(9.6, 0, 24)[1] == math.inf
     assert "95 %" in time_to_quality.interval(9.6, 1, 24)
     assert time_to_quality.interval(0.0, 0, 0) == ""
+    assert time_to_quality.interval_ratio(5.0, 0.0, 0, 24) == ""
+    assert time_to_quality.interval_ratio(5.0, 9.6, 1, 24) == " (95 %: 0.01-2.64)"
     with pytest.raises(ValueError, match="hits"):
         time_to_quality.hit_rate_interval(3, 2)
 
