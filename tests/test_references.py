@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+import basin_reach  # noqa: E402  (benchmarks/basin_reach.py)
 import goal_search  # noqa: E402  (benchmarks/goal_search.py)
 import iteration_cost  # noqa: E402  (benchmarks/iteration_cost.py)
 import quality  # noqa: E402  (benchmarks/quality.py)
@@ -17,6 +18,8 @@ import time_to_quality  # noqa: E402  (benchmarks/time_to_quality.py)
 
 from drake_acrobot import default_params  # noqa: E402
 from drake_acrobot.params import AcrobotParams  # noqa: E402
+from drake_acrobot.stages import Mesh, Refine  # noqa: E402
+from drake_acrobot.strategy import DEFAULT_STRATEGY  # noqa: E402
 from drake_acrobot.transcription import input_scale  # noqa: E402
 
 STORED = sorted(quality.REFERENCE.glob("*.csv"))
@@ -293,3 +296,28 @@ def test_the_goal_search_scores_its_cheapest_accurate_goal_against_the_notes_goa
     assert goal_search.scored(rows, float("nan")) == ("-", pytest.approx(float("nan"),
                                                                           nan_ok=True))
     assert goal_search.scored(rows[1:2], 54.0)[0] == "-"
+
+
+def test_the_basin_reach_starts_from_the_stored_knots_on_each_grid_of_the_schedule():
+    name, problem = quality.problem_named(["3-link", "4"], 7)
+    t, x, u = basin_reach.stored_knots(problem, name)
+    assert t[-1] == pytest.approx(problem.duration) and x.shape == (len(t), 6)
+    grid, xs, us = basin_reach.resampled(t, x, u, 11)
+    assert np.allclose(np.diff(grid), problem.duration / 10) and xs.shape == (11, 6)
+    assert np.allclose(xs[[0, -1]], x[[0, -1]]) and np.allclose(us[[0, -1]], u[[0, -1]])
+    assert np.allclose(xs[5], [np.interp(grid[5], t, x[:, j]) for j in range(6)])
+    assert basin_reach.default_grids(DEFAULT_STRATEGY, problem) == [11, 21, 41, 81]
+    stages = basin_reach.reach_stages(DEFAULT_STRATEGY, problem, 21)
+    refines = [s for s in stages if isinstance(s, Refine)]
+    assert [s.knots for s in refines] == [21, 41, 81]  # from the grid on, to the problem's
+    assert all(s.effort_scale == 1.0 and s.free_duration is None for s in refines)
+    assert isinstance(stages[-1], Mesh) and stages[-1].rounds == DEFAULT_STRATEGY.rank_mesh_rounds
+    assert [s.knots for s in basin_reach.reach_stages(DEFAULT_STRATEGY, problem, 81)[:-1]] == [81]
+
+
+def test_the_basin_reach_has_no_start_where_no_knots_are_stored(tmp_path, monkeypatch):
+    monkeypatch.setattr(quality, "REFERENCE", tmp_path)
+    name, problem = quality.problem_named(["3-link", "4"], 7)
+    assert basin_reach.stored_knots(problem, name) is None
+    (tmp_path / "3-link_4_s.csv").write_text("# row: 2-link 4 s\n0,0\n")  # another row's
+    assert basin_reach.stored_knots(problem, name) is None
