@@ -321,3 +321,16 @@ def test_the_basin_reach_has_no_start_where_no_knots_are_stored(tmp_path, monkey
     assert basin_reach.stored_knots(problem, name) is None
     (tmp_path / "3-link_4_s.csv").write_text("# row: 2-link 4 s\n0,0\n")  # another row's
     assert basin_reach.stored_knots(problem, name) is None
+
+
+@pytest.mark.parametrize("extra", [["--grids", "2"], ["--save", "FULL"], ["--problem", "4-link"]])
+def test_the_basin_reach_refuses_bad_arguments_before_any_solve(extra, tmp_path, capsys):
+    full = tmp_path / "full"
+    full.mkdir()
+    (full / "mine.csv").write_text("a user's file\n")
+    args = ["--problem", "3-link", "4", *[str(full) if a == "FULL" else a for a in extra]]
+    with pytest.raises(SystemExit) as stop:
+        basin_reach.main(args)
+    assert stop.value.code == 2
+    assert (full / "mine.csv").read_text() == "a user's file\n"  # nothing overwritten
+    assert "error:" in capsys.readouterr().err
