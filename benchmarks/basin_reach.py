@@ -31,16 +31,15 @@ import numpy as np
 from quality import (
     ACCURATE,
     accurate,
-    problem_named,
     reference_path,
     stored_cost,
     stored_row,
-    strategy_from,
+    strategy_and_rows,
 )
 
 from drake_acrobot.results import state_header, write_csv
 from drake_acrobot.stages import Refine
-from drake_acrobot.strategy import DEFAULT_STRATEGY, Strategy, knot_schedule, run_path
+from drake_acrobot.strategy import Strategy, knot_schedule, run_path
 
 HOLDS = 0.01
 """A path holds the basin if its accurate cost is within this (relative) of the best known;
@@ -95,12 +94,7 @@ def main(argv=None) -> int:
     parser.add_argument("--save", type=Path, default=None,
                         help="write each path's last knots here (a new or empty folder)")
     args = parser.parse_args(argv)
-    try:
-        strategy = DEFAULT_STRATEGY if args.strategy is None else strategy_from(args.strategy)
-        rows = [problem_named(words, args.random_seed)
-                for words in args.problem or [["3-link", "4"]]]
-    except ValueError as error:
-        parser.error(str(error))
+    strategy, rows = strategy_and_rows(parser, args, ["3-link", "4"])
     if args.grids is not None and min(args.grids) < 3:
         parser.error("--grids: every grid needs at least 3 knots")
     if args.save is not None:

@@ -203,6 +203,18 @@ def strategy_from(expr: str) -> Strategy:
     return made
 
 
+def strategy_and_rows(parser, args, default: list[str]) -> tuple[Strategy, list]:
+    """The Strategy of ``args.strategy`` (None: the default) and the (name, problem) rows of
+    ``args.problem`` (repeated word lists; none: the row ``default`` names), the random
+    acrobots of ``args.random_seed``; an unknown one ends in the parser's error (exit 2)."""
+    try:
+        strategy = DEFAULT_STRATEGY if args.strategy is None else strategy_from(args.strategy)
+        rows = [problem_named(words, args.random_seed) for words in args.problem or [default]]
+    except ValueError as error:
+        parser.error(str(error))
+    return strategy, rows
+
+
 def chain_problem(name: str) -> SwingUpProblem:
     """The swing-up of a named chain at the package's defaults; ``drake_acrobot``:
     :func:`chains.drake_acrobot_params`."""

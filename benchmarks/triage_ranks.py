@@ -21,9 +21,9 @@ import argparse
 import time
 from collections import OrderedDict
 
-from quality import problem_named, strategy_from
+from quality import strategy_and_rows
 
-from drake_acrobot.strategy import DEFAULT_STRATEGY, lineage
+from drake_acrobot.strategy import lineage
 from drake_acrobot.swingup import plan_swingup
 
 
@@ -67,12 +67,7 @@ def main(argv=None) -> int:
     parser.add_argument("--strategy", default=None, help="a Strategy expression")
     parser.add_argument("--random-seed", type=int, default=7, help="quality.py's acrobots")
     args = parser.parse_args(argv)
-    try:
-        strategy = DEFAULT_STRATEGY if args.strategy is None else strategy_from(args.strategy)
-        rows = [problem_named(words, args.random_seed)
-                for words in args.problem or [["2-link", "4"]]]
-    except ValueError as error:
-        parser.error(str(error))
+    strategy, rows = strategy_and_rows(parser, args, ["2-link", "4"])
     for name, problem in rows:
         begin = time.perf_counter()
         plan = plan_swingup(problem, strategy=strategy)
