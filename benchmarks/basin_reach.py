@@ -71,6 +71,20 @@ def default_grids(strategy: Strategy, problem) -> list[int]:
     return knot_schedule(strategy.seed_knots, problem.knots)
 
 
+def verdict(success: bool, cost: float, worst: float, best: float) -> str:
+    """What a path from the stored knots says of the grid it started on: "fails" (a solve
+    failed), "unscored" (no accurate best known to compare), "leaves" (dearer than it by more
+    than ``HOLDS``, or its knots not accurate), "cheaper" (cheaper by more than ``HOLDS``: a
+    new best known), else "holds"."""
+    if not success:
+        return "fails"
+    if not math.isfinite(best):
+        return "unscored"
+    if worst > ACCURATE or not cost <= best * (1 + HOLDS):
+        return "leaves"
+    return "cheaper" if cost < best * (1 - HOLDS) else "holds"
+
+
 def stored_knots(problem, name: str):
     """(t, x, u) of row ``name``'s stored best known, its times scaled to the problem's
     duration; None if none is stored for that row."""
@@ -120,9 +134,7 @@ def main(argv=None) -> int:
                            else (math.nan, math.inf))
             wall = time.perf_counter() - begin
             ratio = cost / best if math.isfinite(best) else math.nan
-            where = ("fails" if not reports[-1].success else
-                     "leaves" if worst > ACCURATE or not ratio <= 1 + HOLDS else
-                     "cheaper" if ratio < 1 - HOLDS else "holds")
+            where = verdict(reports[-1].success, cost, worst, best)
             print(f"{name:44} {grid:4d} | {reports[-1].cost:9.3f} {cost:9.3f} {worst:8.1e} "
                   f"{ratio:6.3f} {wall:6.1f} | {where}", flush=True)
             if args.save is not None and reports[-1].success:

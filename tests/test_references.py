@@ -334,3 +334,13 @@ def test_the_basin_reach_refuses_bad_arguments_before_any_solve(extra, tmp_path,
     assert stop.value.code == 2
     assert (full / "mine.csv").read_text() == "a user's file\n"  # nothing overwritten
     assert "error:" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("success, cost, worst, best, said", [
+    (False, math.nan, math.inf, 54.0, "fails"), (True, 54.1, 1e-4, math.nan, "unscored"),
+    (True, 54.3, 1e-4, 54.0, "holds"), (True, 56.8, 1e-4, 54.0, "leaves"),
+    (True, 54.0, 2e-3, 54.0, "leaves"), (True, math.nan, math.inf, 54.0, "leaves"),
+    (True, 47.0, 1e-4, 54.0, "cheaper")])
+def test_the_basin_reach_says_what_a_path_from_the_stored_knots_did(success, cost, worst, best,
+                                                                    said):
+    assert basin_reach.verdict(success, cost, worst, best) == said
