@@ -33,7 +33,7 @@ from quality import (
     accurate,
     reference_path,
     stored_cost,
-    stored_row,
+    stored_knots,
     strategy_and_rows,
 )
 
@@ -83,18 +83,6 @@ def verdict(success: bool, cost: float, worst: float, best: float) -> str:
     if worst > ACCURATE or not cost <= best * (1 + HOLDS):
         return "leaves"
     return "cheaper" if cost < best * (1 - HOLDS) else "holds"
-
-
-def stored_knots(problem, name: str):
-    """(t, x, u) of row ``name``'s stored best known, its times scaled to the problem's
-    duration; None if none is stored for that row."""
-    path = reference_path(name)
-    if not path.exists() or stored_row(path) not in (None, name):
-        return None
-    data = np.loadtxt(path, delimiter=",")
-    n = problem.params.n_links
-    t = data[:, 0] * (problem.duration / data[-1, 0])
-    return t, data[:, 1:2 * n + 1], data[:, 2 * n + 1:]
 
 
 def main(argv=None) -> int:

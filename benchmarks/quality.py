@@ -103,20 +103,29 @@ def stored_row(path: Path) -> str | None:
     return None
 
 
-def stored_cost(problem, name: str) -> float:
-    """The accurate cost of the stored best-known knots of ``name`` (nan if none are stored,
-    they are of another row, e.g. a random acrobot of another ``--seed``, or they do not
-    re-solve accurately)."""
+def stored_knots(problem, name: str) -> tuple | None:
+    """(t, x, u) of the stored best-known knots of ``name``, their times scaled to the
+    problem's duration exactly; None if none are stored or they are of another row (e.g. a
+    random acrobot of another ``--seed``)."""
     path = reference_path(name)
     if not path.exists():
-        return float("nan")
+        return None
     row = stored_row(path)
     if row is not None and row != name:
-        return float("nan")
+        return None
     data = np.loadtxt(path, delimiter=",")
     n = problem.params.n_links
-    t = data[:, 0] * (problem.duration / data[-1, 0])  # the problem's duration exactly
-    cost, worst = accurate(problem, t, data[:, 1:2 * n + 1], data[:, 2 * n + 1:])
+    t = data[:, 0] * (problem.duration / data[-1, 0])
+    return t, data[:, 1:2 * n + 1], data[:, 2 * n + 1:]
+
+
+def stored_cost(problem, name: str) -> float:
+    """The accurate cost of the stored best-known knots of ``name`` (nan if none are stored,
+    they are of another row, or they do not re-solve accurately)."""
+    knots = stored_knots(problem, name)
+    if knots is None:
+        return float("nan")
+    cost, worst = accurate(problem, *knots)
     return cost if worst <= ACCURATE else float("nan")
 
 

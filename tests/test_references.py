@@ -300,7 +300,7 @@ def test_the_goal_search_scores_its_cheapest_accurate_goal_against_the_notes_goa
 
 def test_the_basin_reach_starts_from_the_stored_knots_on_each_grid_of_the_schedule():
     name, problem = quality.problem_named(["3-link", "4"], 7)
-    t, x, u = basin_reach.stored_knots(problem, name)
+    t, x, u = quality.stored_knots(problem, name)
     assert t[-1] == pytest.approx(problem.duration) and x.shape == (len(t), 6)
     grid, xs, us = basin_reach.resampled(t, x, u, 11)
     assert np.allclose(np.diff(grid), problem.duration / 10) and xs.shape == (11, 6)
@@ -315,12 +315,12 @@ def test_the_basin_reach_starts_from_the_stored_knots_on_each_grid_of_the_schedu
     assert [s.knots for s in basin_reach.reach_stages(DEFAULT_STRATEGY, problem, 81)[:-1]] == [81]
 
 
-def test_the_basin_reach_has_no_start_where_no_knots_are_stored(tmp_path, monkeypatch):
+def test_there_are_no_stored_knots_where_none_or_another_rows_are_stored(tmp_path, monkeypatch):
     monkeypatch.setattr(quality, "REFERENCE", tmp_path)
     name, problem = quality.problem_named(["3-link", "4"], 7)
-    assert basin_reach.stored_knots(problem, name) is None
+    assert quality.stored_knots(problem, name) is None
     (tmp_path / "3-link_4_s.csv").write_text("# row: 2-link 4 s\n0,0\n")  # another row's
-    assert basin_reach.stored_knots(problem, name) is None
+    assert quality.stored_knots(problem, name) is None
 
 
 @pytest.mark.parametrize("extra", [["--grids", "2"], ["--save", "FULL"], ["--problem", "4-link"]])
