@@ -31,13 +31,14 @@ import numpy as np
 from quality import (
     ACCURATE,
     accurate,
+    known_cost,
     reference_path,
-    stored_cost,
     stored_knots,
     strategy_and_rows,
 )
 
 from drake_acrobot.results import state_header, write_csv
+from drake_acrobot.solvers import available_solvers, resolve_solver
 from drake_acrobot.stages import Refine
 from drake_acrobot.strategy import Strategy, knot_schedule, run_path
 
@@ -110,14 +111,15 @@ def main(argv=None) -> int:
         if knots is None:
             print(f"{name:44} no stored best known (a fixed-duration row of benchmarks/reference/)")
             continue
-        best = stored_cost(problem, name)
+        best = known_cost(problem, knots)
+        refiner = strategy.refiner_for(problem, available_solvers(), resolve_solver("auto"))
         for grid in args.grids or default_grids(strategy, problem):
             if grid > problem.knots:
                 print(f"{name:44} {grid:4d} | finer than the problem's {problem.knots} knots")
                 continue
             begin = time.perf_counter()
             reports = run_path(problem, (resampled(*knots, grid), None, "stored"),
-                               reach_stages(strategy, problem, grid), strategy, "ipopt")
+                               reach_stages(strategy, problem, grid), strategy, refiner)
             cost, worst = (accurate(problem, *reports[-1].samples) if reports[-1].success
                            else (math.nan, math.inf))
             wall = time.perf_counter() - begin

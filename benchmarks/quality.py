@@ -122,7 +122,12 @@ def stored_knots(problem, name: str) -> tuple | None:
 def stored_cost(problem, name: str) -> float:
     """The accurate cost of the stored best-known knots of ``name`` (nan if none are stored,
     they are of another row, or they do not re-solve accurately)."""
-    knots = stored_knots(problem, name)
+    return known_cost(problem, stored_knots(problem, name))
+
+
+def known_cost(problem, knots: tuple | None) -> float:
+    """The accurate cost of the knots (t, x, u) (nan if None or they do not re-solve
+    accurately): what :func:`stored_cost` scores, for a caller that holds the knots."""
     if knots is None:
         return float("nan")
     cost, worst = accurate(problem, *knots)

@@ -18,7 +18,7 @@ import time_to_quality  # noqa: E402  (benchmarks/time_to_quality.py)
 
 from drake_acrobot import default_params  # noqa: E402
 from drake_acrobot.params import AcrobotParams  # noqa: E402
-from drake_acrobot.stages import Mesh, Refine  # noqa: E402
+from drake_acrobot.stages import Mesh, Refine, StageReport  # noqa: E402
 from drake_acrobot.strategy import DEFAULT_STRATEGY  # noqa: E402
 from drake_acrobot.transcription import input_scale  # noqa: E402
 
@@ -344,3 +344,27 @@ def test_the_basin_reach_refuses_bad_arguments_before_any_solve(extra, tmp_path,
 def test_the_basin_reach_says_what_a_path_from_the_stored_knots_did(success, cost, worst, best,
                                                                     said):
     assert basin_reach.verdict(success, cost, worst, best) == said
+
+
+@pytest.mark.parametrize("expr, refiner", [(None, "ipopt"),
+                                           ("replace(DEFAULT_STRATEGY, refiner='nlopt')", "nlopt")])
+def test_the_basin_reach_refines_with_the_strategys_refiner_and_reads_the_knots_once(
+        expr, refiner, monkeypatch, capsys):
+    monkeypatch.setattr(basin_reach, "available_solvers", lambda: ["snopt", "ipopt", "nlopt"])
+    name, problem = quality.problem_named(["3-link", "4"], 7)
+    t, x, u = np.linspace(0.0, 4.0, 5), np.zeros((5, 6)), np.zeros((5, 3))
+    reads, calls = [], []
+    monkeypatch.setattr(basin_reach, "stored_knots", lambda p, n: reads.append(n) or (t, x, u))
+    monkeypatch.setattr(basin_reach, "known_cost", lambda p, knots: 54.0)
+    monkeypatch.setattr(basin_reach, "accurate", lambda p, *k: (54.2, 1e-4))
+
+    def scripted(problem, begin, stages, strategy, chosen):
+        calls.append(chosen)
+        samples = basin_reach.resampled(t, x, u, stages[0].knots)
+        return (StageReport("mesh", "stored", stages[0].knots, chosen, "numpy", True, "scripted",
+                            54.1, 0.0, None, 0, samples),)
+
+    monkeypatch.setattr(basin_reach, "run_path", scripted)
+    assert basin_reach.main(["--grids", "11", "21", *(["--strategy", expr] if expr else [])]) == 0
+    assert calls == [refiner, refiner] and reads == [name]  # one read for every grid
+    assert capsys.readouterr().out.count("holds") == 2
