@@ -111,8 +111,10 @@ class Start:
     first elbow) in sine mode ``mode``: ``2 pi winding sin(mode pi t/T)`` (1: out and back; 2:
     S-shaped, one way and then the other); ``counter``: joint ``joint + 1`` turns back as much,
     so that the links beyond it keep their line (a shoulder turn: the first link alone goes
-    round); over ``duration`` s (None: the problem's nominal duration); ``retry``: one of the
-    retry round (a longer seed budget); ``free``: its path leaves a fixed duration free at first
+    round); ``onset``: the winding spans only ``[onset T, T]``, ``2 pi winding sin(mode pi (s -
+    onset) / (1 - onset))`` from ``s = onset`` on (a revolution after a swing); over
+    ``duration`` s (None: the problem's nominal duration); ``retry``: one of the retry round (a
+    longer seed budget); ``free``: its path leaves a fixed duration free at first
     (``Strategy.duration_continuation``); ``at_limits``: its path solves at the chain's own
     effort limits from the seed on (no continuation in the limit); ``continuation``: the effort
     limits' scales its path goes through (None: the strategy's first,
@@ -134,6 +136,7 @@ class Start:
     perturbed: bool = True
     direct: bool = False
     counter: bool = False
+    onset: float = 0.0
 
     @property
     def label(self) -> str:
@@ -145,6 +148,8 @@ class Start:
         if self.winding and self.counter:
             turns += ", the elbow against it" if self.joint == 0 else \
                 f", joint {self.joint + 2} against it"
+        if self.winding and self.onset:
+            turns += f", from {self.onset:g} T"
         turns += "" if self.perturbed or self.index == 0 else ", unperturbed"
         span = "" if self.duration is None else f", {self.duration:.3g} s"
         free = ", free T" if self.free else ""

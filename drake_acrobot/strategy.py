@@ -185,6 +185,12 @@ class Strategy:
             other one after it with the duration continuation (a free duration's at the middle
             of its interval, the others at its longest); a :class:`ByLinks`: per chain length;
             None: :meth:`shoulder_starts_for`.
+        late_shoulders: after the shoulder starts, one more per entry ``a`` (a fraction of
+            the duration, 0 <= a < 1): the shoulder a revolution further out and back over
+            ``[a T, T]`` only (``Start.onset``: the swing before it is left to the solver),
+            the elbow against it, unperturbed, with the duration continuation (a free
+            duration: at the middle of its interval); a :class:`ByLinks`: per chain length;
+            None: :meth:`late_shoulders_for`.
         elbow_windings: with more than two links, every further elbow gets one start per
             entry (revolutions out and back), with and without the duration continuation
             (measured, 3 links, 4 s: every cheapest optimum found turns the last elbow; the
@@ -338,6 +344,7 @@ class Strategy:
     elbow_windings: tuple[int, ...] = (1, -1)
     s_windings: tuple[float, ...] | None = None
     shoulder_starts: int | ByLinks | None = None
+    late_shoulders: tuple[float, ...] | ByLinks | None = None
     pumping_starts: bool | None = None
     direct_starts: int = 0
     seed: int = 0
@@ -445,6 +452,13 @@ class Strategy:
             if not all(isinstance(w, int) and not isinstance(w, bool) for w in value) or (
                     name == "windings" and not value):
                 raise ProblemError(f"Strategy.{name} must be integers, got {value!r}")
+        for given in _members(self.late_shoulders):
+            if given is not None and not (isinstance(given, tuple) and all(
+                    isinstance(a, int | float) and not isinstance(a, bool) and 0 <= a < 1
+                    for a in given)):
+                raise ProblemError(f"Strategy.late_shoulders must be None or a tuple of "
+                                   f"onsets in [0, 1) (fractions of T; a ByLinks: each), "
+                                   f"got {self.late_shoulders!r}")
         if self.s_windings is not None and not all(
                 isinstance(a, int | float) and not isinstance(a, bool) and math.isfinite(a)
                 and a != 0 for a in self.s_windings):
@@ -487,6 +501,15 @@ class Strategy:
         as before, in 1.17 times the wall time per row. With 3 to 5 links (stop 48) they found
         nothing cheaper, and the 3-link 4 s and the 4-link chain ended dearer."""
         return _by_links(self.shoulder_starts, problem, 3, 0)
+
+    def late_shoulders_for(self, problem) -> tuple[float, ...]:
+        """``late_shoulders``, or by default (0.2, 0.35) for 2 links and none for more.
+        Measured (docs/benchmarks.md, stop 50): random acrobot 12's cheapest optima swing
+        first and turn the first link round in the last two thirds of the motion; with these
+        starts the default plans it at 111.72 (126.75 before, from the shoulder starts, whose
+        revolution spans the whole duration), every other row of the quality table as
+        before, in 1.11 times the IPOPT iterations."""
+        return _by_links(self.late_shoulders, problem, (0.2, 0.35), ())
 
     def pumps(self, problem) -> bool:
         """``pumping_starts``, or by default for more than two links. Measured
@@ -566,7 +589,8 @@ class Strategy:
 
     def starts_for(self, problem) -> int:
         """The first round's starts: :meth:`first_elbow_starts`, plus one per
-        :meth:`s_windings_for` entry, plus :meth:`shoulder_starts_for`, plus two per
+        :meth:`s_windings_for` entry, plus :meth:`shoulder_starts_for`, plus one per
+        :meth:`late_shoulders_for` entry, plus two per
         ``elbow_windings`` entry for every elbow beyond the first, plus with
         ``pumping_starts`` two per pumping law (:meth:`starts`)."""
         return self._perturbed_starts(problem) + len(self.pumping_laws(problem))
@@ -574,6 +598,7 @@ class Strategy:
     def _perturbed_starts(self, problem) -> int:
         further = max(0, problem.params.n_links - 2)
         return (self._first_elbow_all(problem) + self.shoulder_starts_for(problem)
+                + len(self.late_shoulders_for(problem))
                 + 2 * len(self.elbow_windings) * further)
 
     def _first_elbow_all(self, problem) -> int:
@@ -708,9 +733,9 @@ class Strategy:
     def starts(self, problem, first: int, count: int) -> list[Start]:
         """Starts ``first .. first + count - 1``: ``seed_starts`` winding the first elbow,
         then its ``s_windings`` (unperturbed), then the ``shoulder_starts``
-        (:meth:`shoulder_start`), then, with more links, each further elbow's
-        ``elbow_windings`` starts (fixed, then with the duration continuation), then the
-        first elbow's again (the retry rounds).
+        (:meth:`shoulder_start`), then the ``late_shoulders``, then, with more links, each
+        further elbow's ``elbow_windings`` starts (fixed, then with the duration
+        continuation), then the first elbow's again (the retry rounds).
         Every other pair of the first elbow's starts has the duration continuation; for a
         free duration, durations spread over its interval instead (the longest first:
         minimum effort usually wants it)."""
@@ -719,7 +744,9 @@ class Strategy:
         s_windings = self.s_windings_for(problem)
         s_range = range(first_elbow - len(s_windings), first_elbow)
         shoulders = range(first_elbow, first_elbow + self.shoulder_starts_for(problem))
-        further_elbows = range(shoulders.stop, self._perturbed_starts(problem))
+        onsets = self.late_shoulders_for(problem)
+        late = range(shoulders.stop, shoulders.stop + len(onsets))
+        further_elbows = range(late.stop, self._perturbed_starts(problem))
         per_elbow = 2 * len(self.elbow_windings)
         pumping_range = range(self._perturbed_starts(problem), self.starts_for(problem))
         pumping = self.pumping_starts_at(problem, pumping_range.start) if pumping_range else []
@@ -729,6 +756,11 @@ class Strategy:
                 continue
             if j in shoulders:
                 out.append(self.shoulder_start(problem, j, j - shoulders.start))
+                continue
+            if j in late:
+                duration, free = self._timing(problem, pair=1)
+                out.append(Start(j, 1, duration, free=free, joint=0, counter=True,
+                                 perturbed=False, onset=onsets[j - late.start]))
                 continue
             if j in further_elbows:
                 k = j - further_elbows.start
@@ -906,7 +938,7 @@ limit alone the 6 s plan ends 7.4 % above its best known, from 3x alone two rand
 lose their best plans (one its only one); both plan the 4 s and 6 s within 1 % in 1.1-1.8
 times the iterations. At 4 links both cost 1.9 times the iterations for 1.7 % less effort."""
 
-QUICK = Strategy(seed_starts=6, s_windings=(), shoulder_starts=0,
+QUICK = Strategy(seed_starts=6, s_windings=(), shoulder_starts=0, late_shoulders=(),
                  continuations=QUICK_CONTINUATIONS,
                  local_rounds=ByLinks(two=2, more=0), rank_candidates=2, polish_candidates=1,
                  pumping_starts=False, retry_rounds=1)
@@ -942,7 +974,8 @@ def initial_guess(problem, start: Start, knots: int,
     ``sum_k a_jik sin(k pi s)``, k = 1..3, s = t/T, on each angle (weights ``a ~ N(0, 1)``,
     drawn in start order from ``seed``, so start j's guess never depends on how many starts
     run; none where ``start.perturbed`` is False); plus ``2 pi winding sin(mode pi s)`` on
-    joint ``start.joint`` (``start.mode``), and minus it on the next joint where
+    joint ``start.joint`` (``start.mode``; from ``s = start.onset`` on, its argument
+    ``mode pi (s - onset) / (1 - onset)``), and minus it on the next joint where
     ``start.counter``. Speeds are the time derivative.
     """
     n = problem.params.n_links
@@ -956,9 +989,11 @@ def initial_guess(problem, start: Start, knots: int,
         weights = rng.normal(0.0, 1.0, (start.index, 3, n))[-1]  # start j's own draw
         add_sine_modes(q.T, qd.T, t, weights)  # (K, n) views of the (n, K) arrays
     if start.winding and n > 1:
-        w = start.mode * np.pi
-        turn = 2 * np.pi * start.winding * np.sin(w * s)
-        rate = 2 * np.pi * start.winding * w / T * np.cos(w * s)
+        w = start.mode * np.pi / (1 - start.onset)
+        after = s >= start.onset  # the winding's span, [onset T, T]
+        phase = np.where(after, s - start.onset, 0.0)
+        turn = np.where(after, 2 * np.pi * start.winding * np.sin(w * phase), 0.0)
+        rate = np.where(after, 2 * np.pi * start.winding * w / T * np.cos(w * phase), 0.0)
         q[start.joint] += turn
         qd[start.joint] += rate
         if start.counter and start.joint + 1 < n:  # the next joint against it
