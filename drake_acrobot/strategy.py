@@ -757,10 +757,8 @@ class Strategy:
             if j in shoulders:
                 out.append(self.shoulder_start(problem, j, j - shoulders.start))
                 continue
-            if j in late:
-                duration, free = self._timing(problem, pair=1)
-                out.append(Start(j, 1, duration, free=free, joint=0, counter=True,
-                                 perturbed=False, onset=onsets[j - late.start]))
+            if j in late:  # the first shoulder start's, its revolution late
+                out.append(self.shoulder_start(problem, j, 0, onset=onsets[j - late.start]))
                 continue
             if j in further_elbows:
                 k = j - further_elbows.start
@@ -777,14 +775,16 @@ class Strategy:
             out.append(Start(j, winding, duration, free=free, joint=joint, **shaped))
         return out
 
-    def shoulder_start(self, problem, index: int, k: int) -> Start:
+    def shoulder_start(self, problem, index: int, k: int, onset: float = 0.0) -> Start:
         """Shoulder start ``k`` (0-based) of the :attr:`shoulder_starts`, numbered ``index``:
         the shoulder a revolution further out and back (``q1 = pi s + 2 pi sin(pi s)``, s =
         t/T, up to ``pi / 2 + 2 pi`` at mid-time), the first elbow against it; unperturbed if
         ``k`` is 0; with the duration continuation (a free duration: at the middle of its
-        interval) if ``k`` is even, else fixed (at its longest)."""
+        interval) if ``k`` is even, else fixed (at its longest). With ``onset`` (a
+        :attr:`late_shoulders` entry) the revolution spans ``[onset T, T]`` only."""
         duration, free = self._timing(problem, pair=(k + 1) % 2)
-        return Start(index, 1, duration, free=free, joint=0, counter=True, perturbed=k > 0)
+        return Start(index, 1, duration, free=free, joint=0, counter=True, perturbed=k > 0,
+                     onset=onset)
 
     def _timing(self, problem, pair: int) -> tuple[float | None, bool]:
         """(duration, free) of a start of ``pair`` 0 or 1: a free duration's at its longest
