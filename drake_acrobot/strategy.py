@@ -191,6 +191,11 @@ class Strategy:
             the elbow against it, unperturbed, with the duration continuation (a free
             duration: at the middle of its interval); a :class:`ByLinks`: per chain length;
             None: :meth:`late_shoulders_for`.
+        late_elbows: after the late shoulder starts, one more per entry ``a``: the first
+            elbow a revolution out and back over ``[a T, T]`` only (the links beyond it go
+            round with it), unperturbed, without the duration continuation (a free
+            duration: at its longest); a :class:`ByLinks`: per chain length; None:
+            :meth:`late_elbows_for`.
         elbow_windings: with more than two links, every further elbow gets one start per
             entry (revolutions out and back), with and without the duration continuation
             (measured, 3 links, 4 s: every cheapest optimum found turns the last elbow; the
@@ -345,6 +350,7 @@ class Strategy:
     s_windings: tuple[float, ...] | None = None
     shoulder_starts: int | ByLinks | None = None
     late_shoulders: tuple[float, ...] | ByLinks | None = None
+    late_elbows: tuple[float, ...] | ByLinks | None = None
     pumping_starts: bool | None = None
     direct_starts: int = 0
     seed: int = 0
@@ -452,13 +458,14 @@ class Strategy:
             if not all(isinstance(w, int) and not isinstance(w, bool) for w in value) or (
                     name == "windings" and not value):
                 raise ProblemError(f"Strategy.{name} must be integers, got {value!r}")
-        for given in _members(self.late_shoulders):
-            if given is not None and not (isinstance(given, tuple) and all(
-                    isinstance(a, int | float) and not isinstance(a, bool) and 0 <= a < 1
-                    for a in given)):
-                raise ProblemError(f"Strategy.late_shoulders must be None or a tuple of "
-                                   f"onsets in [0, 1) (fractions of T; a ByLinks: each), "
-                                   f"got {self.late_shoulders!r}")
+        for name in ("late_shoulders", "late_elbows"):
+            for given in _members(getattr(self, name)):
+                if given is not None and not (isinstance(given, tuple) and all(
+                        isinstance(a, int | float) and not isinstance(a, bool) and 0 <= a < 1
+                        for a in given)):
+                    raise ProblemError(f"Strategy.{name} must be None or a tuple of "
+                                       f"onsets in [0, 1) (fractions of T; a ByLinks: each), "
+                                       f"got {getattr(self, name)!r}")
         if self.s_windings is not None and not all(
                 isinstance(a, int | float) and not isinstance(a, bool) and math.isfinite(a)
                 and a != 0 for a in self.s_windings):
@@ -510,6 +517,14 @@ class Strategy:
         revolution spans the whole duration), every other row of the quality table as
         before, in 1.11 times the IPOPT iterations."""
         return _by_links(self.late_shoulders, problem, (0.2, 0.35), ())
+
+    def late_elbows_for(self, problem) -> tuple[float, ...]:
+        """``late_elbows``, or by default (0.5,) for 2 links and none for more. Measured
+        (docs/benchmarks.md, stop 51): random acrobot 9's cheapest optimum known (183.45)
+        swings the elbow from -2.8 rad at 0.3 T over to +2.6 rad at 0.6 T, which none of the
+        other starts reached (195.70); the first elbow's revolution over the last half of
+        the duration, from twice the limits, lands in it."""
+        return _by_links(self.late_elbows, problem, (0.5,), ())
 
     def pumps(self, problem) -> bool:
         """``pumping_starts``, or by default for more than two links. Measured
@@ -590,7 +605,7 @@ class Strategy:
     def starts_for(self, problem) -> int:
         """The first round's starts: :meth:`first_elbow_starts`, plus one per
         :meth:`s_windings_for` entry, plus :meth:`shoulder_starts_for`, plus one per
-        :meth:`late_shoulders_for` entry, plus two per
+        :meth:`late_shoulders_for` and :meth:`late_elbows_for` entry, plus two per
         ``elbow_windings`` entry for every elbow beyond the first, plus with
         ``pumping_starts`` two per pumping law (:meth:`starts`)."""
         return self._perturbed_starts(problem) + len(self.pumping_laws(problem))
@@ -598,7 +613,7 @@ class Strategy:
     def _perturbed_starts(self, problem) -> int:
         further = max(0, problem.params.n_links - 2)
         return (self._first_elbow_all(problem) + self.shoulder_starts_for(problem)
-                + len(self.late_shoulders_for(problem))
+                + len(self.late_shoulders_for(problem)) + len(self.late_elbows_for(problem))
                 + 2 * len(self.elbow_windings) * further)
 
     def _first_elbow_all(self, problem) -> int:
@@ -733,7 +748,8 @@ class Strategy:
     def starts(self, problem, first: int, count: int) -> list[Start]:
         """Starts ``first .. first + count - 1``: ``seed_starts`` winding the first elbow,
         then its ``s_windings`` (unperturbed), then the ``shoulder_starts``
-        (:meth:`shoulder_start`), then the ``late_shoulders``, then, with more links, each
+        (:meth:`shoulder_start`), then the ``late_shoulders``, then the ``late_elbows``
+        (:meth:`late_elbow_start`), then, with more links, each
         further elbow's ``elbow_windings`` starts (fixed, then with the duration
         continuation), then the first elbow's again (the retry rounds).
         Every other pair of the first elbow's starts has the duration continuation; for a
@@ -746,7 +762,9 @@ class Strategy:
         shoulders = range(first_elbow, first_elbow + self.shoulder_starts_for(problem))
         onsets = self.late_shoulders_for(problem)
         late = range(shoulders.stop, shoulders.stop + len(onsets))
-        further_elbows = range(late.stop, self._perturbed_starts(problem))
+        elbow_onsets = self.late_elbows_for(problem)
+        late_elbows = range(late.stop, late.stop + len(elbow_onsets))
+        further_elbows = range(late_elbows.stop, self._perturbed_starts(problem))
         per_elbow = 2 * len(self.elbow_windings)
         pumping_range = range(self._perturbed_starts(problem), self.starts_for(problem))
         pumping = self.pumping_starts_at(problem, pumping_range.start) if pumping_range else []
@@ -759,6 +777,9 @@ class Strategy:
                 continue
             if j in late:  # the first shoulder start's, its revolution late
                 out.append(self.shoulder_start(problem, j, 0, onset=onsets[j - late.start]))
+                continue
+            if j in late_elbows:
+                out.append(self.late_elbow_start(problem, j, elbow_onsets[j - late_elbows.start]))
                 continue
             if j in further_elbows:
                 k = j - further_elbows.start
@@ -786,6 +807,14 @@ class Strategy:
         return Start(index, 1, duration, free=free, joint=0, counter=True, perturbed=k > 0,
                      onset=onset)
 
+    def late_elbow_start(self, problem, index: int, onset: float) -> Start:
+        """The :attr:`late_elbows` start of ``onset``, numbered ``index``: the straight line,
+        unperturbed, plus the first elbow a revolution out and back over ``[onset T, T]``
+        (``2 pi sin(pi (s - onset) / (1 - onset))``), at a fixed duration (a free duration's
+        longest)."""
+        duration, free = self._timing(problem, pair=0)
+        return Start(index, 1, duration, free=free, joint=1, perturbed=False, onset=onset)
+
     def _timing(self, problem, pair: int) -> tuple[float | None, bool]:
         """(duration, free) of a start of ``pair`` 0 or 1: a free duration's at its longest
         (0) or the middle of its interval (1); a fixed one's with the duration continuation
@@ -809,7 +838,7 @@ class Strategy:
         if elbows <= 1:
             return out
         for k, s in enumerate(out):
-            if s.counter:  # a shoulder start turns the shoulder, whatever the elbows
+            if s.counter or s.onset:  # shoulder and late starts keep their own turns
                 continue
             joint = 1 + s.index % elbows
             windings = self.windings if joint == 1 else self.elbow_windings or (0,)
@@ -939,7 +968,7 @@ lose their best plans (one its only one); both plan the 4 s and 6 s within 1 % i
 times the iterations. At 4 links both cost 1.9 times the iterations for 1.7 % less effort."""
 
 QUICK = Strategy(seed_starts=6, s_windings=(), shoulder_starts=0, late_shoulders=(),
-                 continuations=QUICK_CONTINUATIONS,
+                 late_elbows=(), continuations=QUICK_CONTINUATIONS,
                  local_rounds=ByLinks(two=2, more=0), rank_candidates=2, polish_candidates=1,
                  pumping_starts=False, retry_rounds=1)
 """Fewer starts, fewer effort-limit continuations (``QUICK_CONTINUATIONS``), local search at 2

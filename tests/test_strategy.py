@@ -30,8 +30,8 @@ from drake_acrobot.transcription import input_scale
 
 PROBLEM = SwingUpProblem(default_params(2), knots=41, duration=4.0)
 SCRIPTED = dict(mesh_tolerance=None, workers=1, windings=(0,),  # the flow alone, plain labels
-                s_windings=(), shoulder_starts=0, late_shoulders=(), duration_continuation=None,
-                continuations=((None, 1.0),),
+                s_windings=(), shoulder_starts=0, late_shoulders=(), late_elbows=(),
+                duration_continuation=None, continuations=((None, 1.0),),
                 pumping_starts=False, least_effort_starts=0)  # its solves are not scripted
 
 
@@ -468,7 +468,7 @@ def _scripted_mesh(monkeypatch, meets):
 
 
 DENSE = dict(seed_starts=2, local_rounds=0, workers=1, windings=(0,), s_windings=(),
-             shoulder_starts=0, late_shoulders=(), duration_continuation=None,
+             shoulder_starts=0, late_shoulders=(), late_elbows=(), duration_continuation=None,
              continuations=((None, 1.0),),
              reject_miss=None)  # the scripted knots are no trajectory of the model
 
@@ -580,7 +580,7 @@ def test_quick_is_a_smaller_strategy():
             problem, 0, strategy.starts_for(problem))))
 
     three = SwingUpProblem(default_params(3), knots=41)
-    assert paths(QUICK, PROBLEM) == 12 and paths(Strategy(), PROBLEM) == 39
+    assert paths(QUICK, PROBLEM) == 12 and paths(Strategy(), PROBLEM) == 42
     assert QUICK.continuations_for(PROBLEM) == ((None, 1.0), (3.0, 1.0))
     assert paths(QUICK, three) < paths(Strategy(), three)
     assert QUICK.continuations_for(three) == ((None, 1.0),)  # longer chains: from no limit
@@ -641,6 +641,8 @@ def test_continuations_by_links_pick_the_chains_own():
     (dict(late_shoulders=(1.0,)), "late_shoulders"), (dict(late_shoulders=(-0.1,)), "late_sh"),
     (dict(late_shoulders=0.3), "late_shoulders"), (dict(late_shoulders=(True,)), "late_sh"),
     (dict(late_shoulders=ByLinks((0.2,), (2.0,))), "late_shoulders"),
+    (dict(late_elbows=(1.0,)), "late_elbows"), (dict(late_elbows=0.5), "late_elbows"),
+    (dict(late_elbows=ByLinks((0.5,), (-1.0,))), "late_elbows"),
 ])
 def test_bad_strategies(kwargs, words):
     with pytest.raises(ProblemError, match=words):
@@ -751,11 +753,11 @@ def test_longer_chains_wind_every_further_elbow_both_ways():
     # for more, 16 pumping starts too (4 sign patterns x 2 blends x 2 windings)
     # plus, for 2 links, the two S-shaped ones (Strategy.s_windings_for) and the three
     # shoulder starts (Strategy.shoulder_starts_for) and the two late ones
-    # (Strategy.late_shoulders_for)
-    assert strategy.starts_for(PROBLEM) == 13 and strategy.starts_for(three) == 14 + 16
+    # (Strategy.late_shoulders_for) and the late elbow one (Strategy.late_elbows_for)
+    assert strategy.starts_for(PROBLEM) == 14 and strategy.starts_for(three) == 14 + 16
     assert strategy.starts_for(SwingUpProblem(default_params(4), knots=41)) == 18 + 16
     assert Strategy(seed_starts=3, pumping_starts=False).starts_for(three) == 7
-    assert Strategy(pumping_starts=True).starts_for(PROBLEM) == 13 + 8
+    assert Strategy(pumping_starts=True).starts_for(PROBLEM) == 14 + 8
     # more links also rank more, retime one optimum from each of three starts
     assert [(s.rank_candidates_for(p), s.local_optima_for(p), s.follows_lineages(p))
             for s in (strategy, Strategy(rank_candidates=5, local_optima=1,
@@ -782,12 +784,12 @@ def test_longer_chains_wind_every_further_elbow_both_ways():
     assert [s.joint for s in strategy.starts(three, 30, 3)] == [1, 1, 1]
     assert {(s.joint, s.winding) for s in strategy.starts(PROBLEM, 0, 10)} == {
         (1, 0), (1, 1), (1, 1.5), (1, -1.5), (0, 1)}
-    assert [s.joint for s in strategy.starts(PROBLEM, 13, 2)] == [1, 1]  # and the retry
+    assert [s.joint for s in strategy.starts(PROBLEM, 14, 2)] == [1, 1]  # and the retry
     assert Strategy(s_windings=(2.0,)).starts_for(three) == 31  # S-starts where set
 
 
 def test_s_windings_wind_the_elbow_one_way_then_the_other_from_the_straight_line():
-    starts = Strategy(shoulder_starts=0, late_shoulders=()).starts(PROBLEM, 0, 10)
+    starts = Strategy(shoulder_starts=0, late_shoulders=(), late_elbows=()).starts(PROBLEM, 0, 10)
     s_starts = [s for s in starts if s.mode == 2]
     assert [(s.index, s.winding, s.perturbed, s.free) for s in s_starts] == [
         (6, 1.5, False, True), (7, -1.5, False, True)]  # pair 3: the duration continuation
@@ -805,7 +807,8 @@ def test_s_windings_wind_the_elbow_one_way_then_the_other_from_the_straight_line
 
 
 def test_shoulder_starts_turn_the_first_link_alone_round_the_others_keep_their_line():
-    strategy = Strategy(shoulder_starts=3, late_shoulders=(), pumping_starts=False)
+    strategy = Strategy(shoulder_starts=3, late_shoulders=(), late_elbows=(),
+                        pumping_starts=False)
     starts = strategy.starts(PROBLEM, 0, strategy.starts_for(PROBLEM))
     assert strategy.starts_for(PROBLEM) == 8 + 3 and len(starts) == 11
     shoulders = [s for s in starts if s.counter]
@@ -852,7 +855,7 @@ def test_shoulder_starts_turn_the_first_link_alone_round_the_others_keep_their_l
 def test_late_shoulder_starts_swing_first_and_turn_the_first_link_round_after():
     strategy = Strategy(pumping_starts=False)
     starts = strategy.starts(PROBLEM, 0, strategy.starts_for(PROBLEM))
-    late = [s for s in starts if s.onset]
+    late = [s for s in starts if s.onset and s.counter]
     # after the shoulder starts, unperturbed, with the duration continuation
     assert [(s.index, s.joint, s.winding, s.counter, s.perturbed, s.free, s.onset)
             for s in late] == [(11, 0, 1, True, False, True, 0.2),
@@ -875,8 +878,35 @@ def test_late_shoulder_starts_swing_first_and_turn_the_first_link_round_after():
     three = SwingUpProblem(default_params(3), knots=41)
     assert Strategy().late_shoulders_for(three) == () and Strategy().starts_for(three) == 30
     assert Strategy(late_shoulders=ByLinks((), (0.5,))).starts_for(three) == 31
-    assert Strategy(late_shoulders=()).starts_for(PROBLEM) == 11
+    assert Strategy(late_shoulders=()).starts_for(PROBLEM) == 12
     assert QUICK.late_shoulders_for(PROBLEM) == ()
+
+
+def test_late_elbow_start_swings_first_and_turns_the_elbow_round_after():
+    strategy = Strategy(pumping_starts=False)
+    starts = strategy.starts(PROBLEM, 0, strategy.starts_for(PROBLEM))
+    late = [s for s in starts if s.onset and not s.counter]
+    # after the late shoulder starts, unperturbed, at the fixed duration
+    assert [(s.index, s.joint, s.winding, s.perturbed, s.free, s.onset) for s in late] == [
+        (13, 1, 1, False, False, 0.5)]
+    assert "elbow +1 turn, from 0.5 T, unperturbed" in late[0].label
+    T = PROBLEM.nominal_duration
+    line = initial_guess(PROBLEM, Start(0), 41)
+    guess = initial_guess(PROBLEM, late[0], 41)
+    for t in np.linspace(0.0, 0.5 * T, 6):  # up to the onset: the straight line
+        assert np.allclose(guess.value(t).ravel()[:2], line.value(t).ravel()[:2], atol=1e-9)
+    for s in (0.6, 0.75, 0.9, 1.0):  # the elbow alone a revolution out and back after it
+        x, x_line = guess.value(s * T).ravel(), line.value(s * T).ravel()
+        turn = 2 * np.pi * np.sin(np.pi * (s - 0.5) / 0.5)
+        assert np.allclose(x[:2] - x_line[:2], [0.0, turn], atol=1e-9)
+    # a free duration's at its longest, fixed; none with more links; set per chain length
+    free = SwingUpProblem(default_params(2), duration=None, min_duration=2.0, max_duration=6.0)
+    assert [(s.duration, s.free) for s in strategy.starts(free, 13, 1)] == [(6.0, False)]
+    three = SwingUpProblem(default_params(3), knots=41)
+    assert Strategy().late_elbows_for(three) == ()
+    assert Strategy(late_elbows=ByLinks((), (0.3, 0.6))).starts_for(three) == 32
+    assert Strategy(late_elbows=()).starts_for(PROBLEM) == 13
+    assert QUICK.late_elbows_for(PROBLEM) == ()
 
 
 def test_basin_hopping_shakes_the_cheapest_and_follows_a_cheaper_landing(monkeypatch):
