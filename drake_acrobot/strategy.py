@@ -1021,7 +1021,7 @@ def initial_guess(problem, start: Start, knots: int,
         w = start.mode * np.pi / (1 - start.onset)
         after = s >= start.onset  # the winding's span, [onset T, T]
         phase = np.where(after, s - start.onset, 0.0)
-        turn = np.where(after, 2 * np.pi * start.winding * np.sin(w * phase), 0.0)
+        turn = 2 * np.pi * start.winding * np.sin(w * phase)  # 0 up to the onset
         rate = np.where(after, 2 * np.pi * start.winding * w / T * np.cos(w * phase), 0.0)
         q[start.joint] += turn
         qd[start.joint] += rate
