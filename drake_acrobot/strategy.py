@@ -149,6 +149,16 @@ def _for_chain(value, problem) -> Any:
     return value.of(problem) if isinstance(value, ByLinks) else value
 
 
+def _is_onset(a) -> bool:
+    """Whether ``a`` is a fraction of the duration a late start may begin at, [0, 1)."""
+    return isinstance(a, int | float) and not isinstance(a, bool) and 0 <= a < 1
+
+
+def _is_revolutions(w) -> bool:
+    """Whether ``w`` is a finite nonzero number of revolutions."""
+    return isinstance(w, int | float) and not isinstance(w, bool) and math.isfinite(w) and w != 0
+
+
 def _members(value) -> tuple:
     """The values a setting holds: a :class:`ByLinks`'s two, else the value itself."""
     return (value.two, value.more) if isinstance(value, ByLinks) else (value,)
@@ -191,11 +201,10 @@ class Strategy:
             the elbow against it, unperturbed, with the duration continuation (a free
             duration: at the middle of its interval); a :class:`ByLinks`: per chain length;
             None: :meth:`late_shoulders_for`.
-        late_elbows: after the late shoulder starts, one more per entry ``a``: the first
-            elbow a revolution out and back over ``[a T, T]`` only (the links beyond it go
-            round with it), unperturbed, without the duration continuation (a free
-            duration: at its longest); a :class:`ByLinks`: per chain length; None:
-            :meth:`late_elbows_for`.
+        late_elbows: after the late shoulder starts, one more per entry ``(a, w)``: the last
+            elbow ``w`` revolutions out and back over ``[a T, T]`` only, unperturbed,
+            without the duration continuation (a free duration: at its longest); a
+            :class:`ByLinks`: per chain length; None: :meth:`late_elbows_for`.
         elbow_windings: with more than two links, every further elbow gets one start per
             entry (revolutions out and back), with and without the duration continuation
             (measured, 3 links, 4 s: every cheapest optimum found turns the last elbow; the
@@ -350,7 +359,7 @@ class Strategy:
     s_windings: tuple[float, ...] | None = None
     shoulder_starts: int | ByLinks | None = None
     late_shoulders: tuple[float, ...] | ByLinks | None = None
-    late_elbows: tuple[float, ...] | ByLinks | None = None
+    late_elbows: tuple[tuple[float, float], ...] | ByLinks | None = None
     pumping_starts: bool | None = None
     direct_starts: int = 0
     seed: int = 0
@@ -458,14 +467,19 @@ class Strategy:
             if not all(isinstance(w, int) and not isinstance(w, bool) for w in value) or (
                     name == "windings" and not value):
                 raise ProblemError(f"Strategy.{name} must be integers, got {value!r}")
-        for name in ("late_shoulders", "late_elbows"):
-            for given in _members(getattr(self, name)):
-                if given is not None and not (isinstance(given, tuple) and all(
-                        isinstance(a, int | float) and not isinstance(a, bool) and 0 <= a < 1
-                        for a in given)):
-                    raise ProblemError(f"Strategy.{name} must be None or a tuple of "
-                                       f"onsets in [0, 1) (fractions of T; a ByLinks: each), "
-                                       f"got {getattr(self, name)!r}")
+        for given in _members(self.late_shoulders):
+            if given is not None and not (isinstance(given, tuple) and all(
+                    _is_onset(a) for a in given)):
+                raise ProblemError(f"Strategy.late_shoulders must be None or a tuple of "
+                                   f"onsets in [0, 1) (fractions of T; a ByLinks: each), "
+                                   f"got {self.late_shoulders!r}")
+        for given in _members(self.late_elbows):
+            if given is not None and not (isinstance(given, tuple) and all(
+                    isinstance(e, tuple) and len(e) == 2 and _is_onset(e[0])
+                    and _is_revolutions(e[1]) for e in given)):
+                raise ProblemError(f"Strategy.late_elbows must be None or a tuple of (onset in "
+                                   f"[0, 1), nonzero revolutions) pairs (a ByLinks: each), "
+                                   f"got {self.late_elbows!r}")
         if self.s_windings is not None and not all(
                 isinstance(a, int | float) and not isinstance(a, bool) and math.isfinite(a)
                 and a != 0 for a in self.s_windings):
@@ -518,13 +532,14 @@ class Strategy:
         before, in 1.11 times the IPOPT iterations."""
         return _by_links(self.late_shoulders, problem, (0.2, 0.35), ())
 
-    def late_elbows_for(self, problem) -> tuple[float, ...]:
-        """``late_elbows``, or by default (0.5,) for 2 links and none for more. Measured
-        (docs/benchmarks.md, stop 51): random acrobot 9's cheapest optimum known (183.45)
-        swings the elbow from -2.8 rad at 0.3 T over to +2.6 rad at 0.6 T, which none of the
-        other starts reached (195.70); the first elbow's revolution over the last half of
-        the duration, from twice the limits, lands in it."""
-        return _by_links(self.late_elbows, problem, (0.5,), ())
+    def late_elbows_for(self, problem) -> tuple[tuple[float, float], ...]:
+        """``late_elbows``, or by default ((0.5, 1),) for 2 links and ((0.5, 1.5),) for more.
+        Measured (docs/benchmarks.md, stop 51): random acrobot 9's cheapest optimum known
+        (183.45) swings the elbow from -2.8 rad at 0.3 T over to +2.6 rad at 0.6 T, which none
+        of the other starts reached (195.70); the elbow's revolution over the last half of the
+        duration, from twice the limits, lands in it. The 3-link 4 s best known turns the last
+        elbow up to 8.6 rad at 0.6 T and back; 1.5 revolutions over the last half land there."""
+        return _by_links(self.late_elbows, problem, ((0.5, 1),), ((0.5, 1.5),))
 
     def pumps(self, problem) -> bool:
         """``pumping_starts``, or by default for more than two links. Measured
@@ -779,7 +794,7 @@ class Strategy:
                 out.append(self.shoulder_start(problem, j, 0, onset=onsets[j - late.start]))
                 continue
             if j in late_elbows:
-                out.append(self.late_elbow_start(problem, j, elbow_onsets[j - late_elbows.start]))
+                out.append(self.late_elbow_start(problem, j, *elbow_onsets[j - late_elbows.start]))
                 continue
             if j in further_elbows:
                 k = j - further_elbows.start
@@ -807,13 +822,15 @@ class Strategy:
         return Start(index, 1, duration, free=free, joint=0, counter=True, perturbed=k > 0,
                      onset=onset)
 
-    def late_elbow_start(self, problem, index: int, onset: float) -> Start:
-        """The :attr:`late_elbows` start of ``onset``, numbered ``index``: the straight line,
-        unperturbed, plus the first elbow a revolution out and back over ``[onset T, T]``
-        (``2 pi sin(pi (s - onset) / (1 - onset))``), at a fixed duration (a free duration's
-        longest)."""
+    def late_elbow_start(self, problem, index: int, onset: float,
+                         revolutions: float = 1) -> Start:
+        """The :attr:`late_elbows` start ``(onset, revolutions)``, numbered ``index``: the
+        straight line, unperturbed, plus the last elbow ``revolutions`` out and back over
+        ``[onset T, T]`` (``2 pi revolutions sin(pi (s - onset) / (1 - onset))``), at a fixed
+        duration (a free duration's longest)."""
         duration, free = self._timing(problem, pair=0)
-        return Start(index, 1, duration, free=free, joint=1, perturbed=False, onset=onset)
+        return Start(index, revolutions, duration, free=free, joint=problem.params.n_links - 1,
+                     perturbed=False, onset=onset)
 
     def _timing(self, problem, pair: int) -> tuple[float | None, bool]:
         """(duration, free) of a start of ``pair`` 0 or 1: a free duration's at its longest

@@ -50,17 +50,17 @@ def test_a_guess_joins_hanging_to_upright_within_the_limits():
 def test_pumping_starts_come_after_the_perturbed_ones_and_seed_from_the_rollout(monkeypatch):
     problem = SwingUpProblem(default_params(3), duration=6.0)
     strategy = Strategy(pumping_starts=True)
-    assert strategy.starts_for(problem) == 14 + 16
-    assert Strategy().starts_for(problem) == 30  # on by default for more than two links
-    assert Strategy(pumping_starts=False).starts_for(problem) == 14
-    starts = strategy.starts(problem, 0, 30)
-    assert all(s.pump is None for s in starts[:14])
-    pumped = starts[14:]
+    assert strategy.starts_for(problem) == 15 + 16
+    assert Strategy().starts_for(problem) == 31  # on by default for more than two links
+    assert Strategy(pumping_starts=False).starts_for(problem) == 15
+    starts = strategy.starts(problem, 0, 31)
+    assert all(s.pump is None for s in starts[:15])
+    pumped = starts[15:]
     assert [s.winding for s in pumped] == [0, 1] * 8 and {s.joint for s in pumped} == {2}
-    assert pumped[1].label == "start 16, pumping +1 +1, upright from 0.5 T, joint 3 +1 turn"
-    assert strategy.starts(problem, 30, 1)[0].pump is None  # the retry's starts are perturbed
+    assert pumped[1].label == "start 17, pumping +1 +1, upright from 0.5 T, joint 3 +1 turn"
+    assert strategy.starts(problem, 31, 1)[0].pump is None  # the retry's starts are perturbed
     free = SwingUpProblem(default_params(3), duration=None, min_duration=2.0, max_duration=6.0)
-    assert {s.duration for s in strategy.starts(free, 14, 16)} == {6.0}
+    assert {s.duration for s in strategy.starts(free, 15, 16)} == {6.0}
 
     seen = {}
 

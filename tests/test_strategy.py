@@ -641,8 +641,10 @@ def test_continuations_by_links_pick_the_chains_own():
     (dict(late_shoulders=(1.0,)), "late_shoulders"), (dict(late_shoulders=(-0.1,)), "late_sh"),
     (dict(late_shoulders=0.3), "late_shoulders"), (dict(late_shoulders=(True,)), "late_sh"),
     (dict(late_shoulders=ByLinks((0.2,), (2.0,))), "late_shoulders"),
-    (dict(late_elbows=(1.0,)), "late_elbows"), (dict(late_elbows=0.5), "late_elbows"),
-    (dict(late_elbows=ByLinks((0.5,), (-1.0,))), "late_elbows"),
+    (dict(late_elbows=(0.5,)), "late_elbows"), (dict(late_elbows=((1.0, 1),)), "late_elb"),
+    (dict(late_elbows=((0.5, 0),)), "late_elbows"), (dict(late_elbows=((0.5, True),)), "late_e"),
+    (dict(late_elbows=((0.5, 1, 2),)), "late_elbows"),
+    (dict(late_elbows=ByLinks(((0.5, 1),), ((-1.0, 1),))), "late_elbows"),
 ])
 def test_bad_strategies(kwargs, words):
     with pytest.raises(ProblemError, match=words):
@@ -754,9 +756,9 @@ def test_longer_chains_wind_every_further_elbow_both_ways():
     # plus, for 2 links, the two S-shaped ones (Strategy.s_windings_for) and the three
     # shoulder starts (Strategy.shoulder_starts_for) and the two late ones
     # (Strategy.late_shoulders_for) and the late elbow one (Strategy.late_elbows_for)
-    assert strategy.starts_for(PROBLEM) == 14 and strategy.starts_for(three) == 14 + 16
-    assert strategy.starts_for(SwingUpProblem(default_params(4), knots=41)) == 18 + 16
-    assert Strategy(seed_starts=3, pumping_starts=False).starts_for(three) == 7
+    assert strategy.starts_for(PROBLEM) == 14 and strategy.starts_for(three) == 15 + 16
+    assert strategy.starts_for(SwingUpProblem(default_params(4), knots=41)) == 19 + 16
+    assert Strategy(seed_starts=3, pumping_starts=False).starts_for(three) == 8
     assert Strategy(pumping_starts=True).starts_for(PROBLEM) == 14 + 8
     # more links also rank more, retime one optimum from each of three starts
     assert [(s.rank_candidates_for(p), s.local_optima_for(p), s.follows_lineages(p))
@@ -768,24 +770,26 @@ def test_longer_chains_wind_every_further_elbow_both_ways():
     assert strategy.continuations_for(PROBLEM) == ((None, 1.0), (2.0, 1.0), (3.0, 1.0))
     assert strategy.continuations_for(three) == ((None, 1.0),)
     assert Strategy(continuations=((3.0, 1.0),)).continuations_for(three) == ((3.0, 1.0),)
-    starts = strategy.starts(three, 0, 14)
-    # the first ten are a 2-link chain's: the first elbow, windings (0, 1)
+    starts = strategy.starts(three, 0, 15)
+    # the first ten are a 2-link chain's: the first elbow, windings (0, 1); then the late
+    # elbow start (the last elbow, Strategy.late_elbows_for)
     assert [(s.joint, s.winding, s.free) for s in starts[:10]] == [
         (1, w, f) for (w, f) in [(0, False), (1, False), (0, True), (1, True)] * 2
         + [(0, False), (1, False)]]
-    assert [(s.joint, s.winding, s.free) for s in starts[10:]] == [
+    assert (starts[10].joint, starts[10].winding, starts[10].onset) == (2, 1.5, 0.5)
+    assert [(s.joint, s.winding, s.free) for s in starts[11:]] == [
         (2, 1, False), (2, -1, False), (2, 1, True), (2, -1, True)]
-    assert "joint 3 -1 turn" in starts[11].label
-    guess = initial_guess(three, starts[11], 11)
-    line = initial_guess(three, replace(starts[11], winding=0), 11)  # the same perturbation
+    assert "joint 3 -1 turn" in starts[12].label
+    guess = initial_guess(three, starts[12], 11)
+    line = initial_guess(three, replace(starts[12], winding=0), 11)  # the same perturbation
     assert np.isclose(guess.value(2.0).ravel()[2] - line.value(2.0).ravel()[2], -2 * np.pi)
     assert np.allclose(guess.value(2.0).ravel()[:2], line.value(2.0).ravel()[:2])
     # the retry round goes on with the first elbow's starts
-    assert [s.joint for s in strategy.starts(three, 30, 3)] == [1, 1, 1]
+    assert [s.joint for s in strategy.starts(three, 31, 3)] == [1, 1, 1]
     assert {(s.joint, s.winding) for s in strategy.starts(PROBLEM, 0, 10)} == {
         (1, 0), (1, 1), (1, 1.5), (1, -1.5), (0, 1)}
     assert [s.joint for s in strategy.starts(PROBLEM, 14, 2)] == [1, 1]  # and the retry
-    assert Strategy(s_windings=(2.0,)).starts_for(three) == 31  # S-starts where set
+    assert Strategy(s_windings=(2.0,)).starts_for(three) == 32  # S-starts where set
 
 
 def test_s_windings_wind_the_elbow_one_way_then_the_other_from_the_straight_line():
@@ -839,7 +843,7 @@ def test_shoulder_starts_turn_the_first_link_alone_round_the_others_keep_their_l
     x = initial_guess(three, shoulder, 11).value(2.0).ravel()
     x_line = initial_guess(three, Start(0), 11).value(2.0).ravel()
     assert np.allclose(x[:3] - x_line[:3], [2 * np.pi, -2 * np.pi, 0.0])
-    assert Strategy(shoulder_starts=ByLinks(3, 1)).starts_for(three) == 30 + 1
+    assert Strategy(shoulder_starts=ByLinks(3, 1)).starts_for(three) == 31 + 1
     budget = [s for s in Strategy(shoulder_starts=ByLinks(0, 2), pumping_starts=False)
               .budget_starts_at(three, 0, 14 + 2) if s.counter]
     assert [(s.joint, s.winding) for s in budget] == [(0, 1), (0, 1)]
@@ -876,8 +880,8 @@ def test_late_shoulder_starts_swing_first_and_turn_the_first_link_round_after():
                        [rate, -rate])  # the speeds the turn's derivative
     # none with more links (stop 50 measured two only); set, per chain length
     three = SwingUpProblem(default_params(3), knots=41)
-    assert Strategy().late_shoulders_for(three) == () and Strategy().starts_for(three) == 30
-    assert Strategy(late_shoulders=ByLinks((), (0.5,))).starts_for(three) == 31
+    assert Strategy().late_shoulders_for(three) == () and Strategy().starts_for(three) == 31
+    assert Strategy(late_shoulders=ByLinks((), (0.5,))).starts_for(three) == 32
     assert Strategy(late_shoulders=()).starts_for(PROBLEM) == 12
     assert QUICK.late_shoulders_for(PROBLEM) == ()
 
@@ -903,9 +907,17 @@ def test_late_elbow_start_swings_first_and_turns_the_elbow_round_after():
     free = SwingUpProblem(default_params(2), duration=None, min_duration=2.0, max_duration=6.0)
     assert [(s.duration, s.free) for s in strategy.starts(free, 13, 1)] == [(6.0, False)]
     three = SwingUpProblem(default_params(3), knots=41)
-    assert Strategy().late_elbows_for(three) == ()
-    assert Strategy(late_elbows=ByLinks((), (0.3, 0.6))).starts_for(three) == 32
+    assert Strategy().late_elbows_for(three) == ((0.5, 1.5),)
     assert Strategy(late_elbows=()).starts_for(PROBLEM) == 13
+    assert Strategy(late_elbows=ByLinks((), ((0.3, 1), (0.6, -1)))).starts_for(three) == 32
+    # with more links, the last elbow 1.5 revolutions, the others on the straight line; the
+    # time budget's re-winding of every elbow in turn leaves it as it is
+    start = Strategy().late_elbow_start(three, 10, 0.5, 1.5)
+    x = initial_guess(three, start, 41).value(0.75 * T).ravel()
+    x_line = initial_guess(three, Start(0), 41).value(0.75 * T).ravel()
+    assert np.allclose(x[:3] - x_line[:3], [0.0, 0.0, 3 * np.pi], atol=1e-9)
+    budget = [s for s in Strategy().budget_starts_at(three, 0, 31) if s.onset]
+    assert [(s.index, s.joint, s.winding) for s in budget] == [(10, 2, 1.5)]
     assert QUICK.late_elbows_for(PROBLEM) == ()
 
 
