@@ -757,7 +757,7 @@ def test_longer_chains_wind_every_further_elbow_both_ways():
     # shoulder starts (Strategy.shoulder_starts_for) and the two late ones
     # (Strategy.late_shoulders_for) and the late elbow one (Strategy.late_elbows_for)
     assert strategy.starts_for(PROBLEM) == 14 and strategy.starts_for(three) == 15 + 16
-    assert strategy.starts_for(SwingUpProblem(default_params(4), knots=41)) == 19 + 16
+    assert strategy.starts_for(SwingUpProblem(default_params(4), knots=41)) == 18 + 16
     assert Strategy(seed_starts=3, pumping_starts=False).starts_for(three) == 8
     assert Strategy(pumping_starts=True).starts_for(PROBLEM) == 14 + 8
     # more links also rank more, retime one optimum from each of three starts
@@ -907,7 +907,10 @@ def test_late_elbow_start_swings_first_and_turns_the_elbow_round_after():
     free = SwingUpProblem(default_params(2), duration=None, min_duration=2.0, max_duration=6.0)
     assert [(s.duration, s.free) for s in strategy.starts(free, 13, 1)] == [(6.0, False)]
     three = SwingUpProblem(default_params(3), knots=41)
+    four = SwingUpProblem(default_params(4), knots=41)
     assert Strategy().late_elbows_for(three) == ((0.5, 1.5),)
+    assert Strategy().late_elbows_for(four) == ()  # measured dearer there (stop 51)
+    assert Strategy(late_elbows=ByLinks(None, ((0.4, 2),))).late_elbows_for(four) == ((0.4, 2),)
     assert Strategy(late_elbows=()).starts_for(PROBLEM) == 13
     assert Strategy(late_elbows=ByLinks((), ((0.3, 1), (0.6, -1)))).starts_for(three) == 32
     # with more links, the last elbow 1.5 revolutions, the others on the straight line; the
