@@ -533,15 +533,15 @@ class Strategy:
         return _by_links(self.late_shoulders, problem, (0.2, 0.35), ())
 
     def late_elbows_for(self, problem) -> tuple[tuple[float, float], ...]:
-        """``late_elbows``, or by default ((0.5, 1),) for 2 links, ((0.5, 1.5),) for 3 and none
-        for more.
-        Measured (docs/benchmarks.md, stop 51): random acrobot 9's cheapest optimum known
-        (183.45) swings the elbow from -2.8 rad at 0.3 T over to +2.6 rad at 0.6 T, which none
-        of the other starts reached (195.70); the elbow's revolution over the last half of the
-        duration, from twice the limits, lands in it. The 3-link 4 s best known turns the last
-        elbow up to 8.6 rad at 0.6 T and back; 1.5 revolutions over the last half land there
-        (53.86, a new best known). With 4 links the same start left the chain dearer (105.76
-        against 81.44), so longer chains have none."""
+        """``late_elbows``, or by default ((0.5, 1),) for 2 links, ((0.5, 1.5),) for 3, none
+        for more. Measured (docs/benchmarks.md, stop 51): random acrobot 9's cheapest optimum
+        known (183.45) swings the elbow from -2.8 rad at 0.3 T over to +2.6 rad at 0.6 T,
+        which none of the other starts reached (195.70); the elbow's revolution over the last
+        half of the duration, from twice the limits, lands in it. The 3-link 4 s optimum of
+        54.01 (basin hopping) turned the last elbow up to 8.6 rad at 0.6 T and back; 1.5
+        revolutions over the last half plan it at 53.86, a new best known (56.45 before).
+        With 4 links the same start left the chain dearer (105.76 against 81.44), so longer
+        chains have none."""
         three = ((0.5, 1.5),) if problem.params.n_links == 3 else ()
         return _by_links(self.late_elbows, problem, ((0.5, 1),), three)
 
