@@ -480,9 +480,7 @@ class Strategy:
                 raise ProblemError(f"Strategy.late_elbows must be None or a tuple of (onset in "
                                    f"[0, 1), nonzero revolutions) pairs (a ByLinks: each), "
                                    f"got {self.late_elbows!r}")
-        if self.s_windings is not None and not all(
-                isinstance(a, int | float) and not isinstance(a, bool) and math.isfinite(a)
-                and a != 0 for a in self.s_windings):
+        if self.s_windings is not None and not all(_is_revolutions(a) for a in self.s_windings):
             raise ProblemError(f"Strategy.s_windings must be None or finite nonzero "
                                f"revolutions, got {self.s_windings!r}")
         for given in _members(self.continuations):
@@ -781,8 +779,8 @@ class Strategy:
         shoulders = range(first_elbow, first_elbow + self.shoulder_starts_for(problem))
         onsets = self.late_shoulders_for(problem)
         late = range(shoulders.stop, shoulders.stop + len(onsets))
-        elbow_onsets = self.late_elbows_for(problem)
-        late_elbows = range(late.stop, late.stop + len(elbow_onsets))
+        elbow_pairs = self.late_elbows_for(problem)  # (onset, revolutions)
+        late_elbows = range(late.stop, late.stop + len(elbow_pairs))
         further_elbows = range(late_elbows.stop, self._perturbed_starts(problem))
         per_elbow = 2 * len(self.elbow_windings)
         pumping_range = range(self._perturbed_starts(problem), self.starts_for(problem))
@@ -798,7 +796,7 @@ class Strategy:
                 out.append(self.shoulder_start(problem, j, 0, onset=onsets[j - late.start]))
                 continue
             if j in late_elbows:
-                out.append(self.late_elbow_start(problem, j, *elbow_onsets[j - late_elbows.start]))
+                out.append(self.late_elbow_start(problem, j, *elbow_pairs[j - late_elbows.start]))
                 continue
             if j in further_elbows:
                 k = j - further_elbows.start
