@@ -825,7 +825,7 @@ class Strategy:
                      onset=onset)
 
     def late_elbow_start(self, problem, index: int, onset: float,
-                         revolutions: float = 1) -> Start:
+                         revolutions: float) -> Start:
         """The :attr:`late_elbows` start ``(onset, revolutions)``, numbered ``index``: the
         straight line, unperturbed, plus the last elbow ``revolutions`` out and back over
         ``[onset T, T]`` (``2 pi revolutions sin(pi (s - onset) / (1 - onset))``), at a fixed
