@@ -17,6 +17,9 @@ accurate optimum known: ``--target``, else the row's stored knots in
   smooth perturbations, N(0, 1) rad on 3 sine modes per angle, seeded; with ``--free LO HI``
   the duration is one more variable, each start's drawn uniformly in [LO, HI]), each solve timed
   (CasADi's build included); a solve hits if its accurate cost is within 1 % of the target.
+  Every plan is scored so, however dear on its own grid (its knots there are not accurate: a
+  plan's grid effort was 0.60-1.28 times its accurate cost, docs/benchmarks.md, stop 52); the
+  scoring is not timed, and each start's line says how long it took (at 3 links about a minute).
   Its expected time to quality is the total solve time over the hits ("never" without one),
   printed with its 95 % interval (the hit rate's exact binomial interval: with few hits
   the estimate is loose, so run more ``--starts``);
@@ -186,15 +189,18 @@ def peer_time(name, problem, within, starts, seed):
     for j in range(starts):
         seconds, plan, note = PEERS[name](problem, random_guess(problem, rng))
         total += seconds
-        cost = float("nan")
+        cost, scoring = float("nan"), ""
         if plan is not None:
             hermite_trajectories(problem.params, plan.t, plan.x, plan.u)  # finite knots
+            began = time.perf_counter()
             cost, _ = scored_cost(problem, plan)
+            scoring = f" (scored in {time.perf_counter() - began:.1f} s, not timed)"
             plans += 1
             hits += cost <= within
             if cost < best or math.isnan(best):  # a failed re-solve (nan) replaces no cost
                 best = cost
-        print(f"{name} start {j + 1}: {seconds:5.2f} s, {note}, accurate {cost:.3f}", flush=True)
+        print(f"{name} start {j + 1}: {seconds:5.2f} s, {note}, accurate {cost:.3f}{scoring}",
+              flush=True)
     return total, hits, best, plans
 
 

@@ -157,6 +157,28 @@ def test_a_peer_whose_model_is_not_the_packages_is_refused_before_any_start(monk
         time_to_quality.peer_time("casadi", problem, 50.0, 2, 1)
 
 
+def test_every_peer_plan_is_scored_by_its_re_solve_however_dear_on_its_grid(monkeypatch, capsys):
+    """Scripted peer and scoring: a plan's effort on its own knots says little of where its
+    fine-grid re-solve lands (docs/benchmarks.md, stop 52), so each plan is re-solved; a hit
+    is counted by its accurate cost, the failed start by nothing, and each line says how long
+    the (untimed) scoring took."""
+    problem = quality.problem_named(["2-link", "4"], 7)[1]
+    K = problem.knots
+    dear = time_to_quality._Plan(np.zeros((4, K)), np.full((1, K), 9.0), 4.0)  # 324 on its grid
+    outcomes = iter([(1.0, dear, "ok"), (2.0, None, "failed"), (0.5, dear, "ok")])
+    accurate = iter([(53.9, 1e-5), (70.1, 1e-5)])
+    monkeypatch.setattr(time_to_quality, "peer_model_residual", lambda name, params: 0.0)
+    monkeypatch.setitem(time_to_quality.PEERS, "casadi", lambda *args: next(outcomes))
+    monkeypatch.setattr(time_to_quality, "accurate_cost", lambda problem, plan: next(accurate))
+    total, hits, best, plans = time_to_quality.peer_time("casadi", problem, 54.5, 3, 1)
+    assert (total, hits, best, plans) == (3.5, 1, 53.9, 2)
+    lines = capsys.readouterr().out.splitlines()[1:]
+    assert lines[0].startswith("casadi start 1:  1.00 s, ok, accurate 53.900 (scored in ")
+    assert lines[0].endswith(" s, not timed)")
+    assert lines[1] == "casadi start 2:  2.00 s, failed, accurate nan"
+    assert lines[2].startswith("casadi start 3:  0.50 s, ok, accurate 70.100 (scored in ")
+
+
 def _chains_with_everything():
     """The quality table's chains and one with every feature: centres of mass, inertias,
     damping, mixed joint axes, an unactuated middle joint, one limit and one unlimited input."""
