@@ -149,14 +149,19 @@ def _for_chain(value, problem) -> Any:
     return value.of(problem) if isinstance(value, ByLinks) else value
 
 
+def _is_number(x) -> bool:
+    """Whether ``x`` is an int or a float, not a bool (which Python counts as an int)."""
+    return isinstance(x, int | float) and not isinstance(x, bool)
+
+
 def _is_onset(a) -> bool:
     """Whether ``a`` is a fraction of the duration a late start may begin at, [0, 1)."""
-    return isinstance(a, int | float) and not isinstance(a, bool) and 0 <= a < 1
+    return _is_number(a) and 0 <= a < 1
 
 
 def _is_revolutions(w) -> bool:
     """Whether ``w`` is a finite nonzero number of revolutions."""
-    return isinstance(w, int | float) and not isinstance(w, bool) and math.isfinite(w) and w != 0
+    return _is_number(w) and math.isfinite(w) and w != 0
 
 
 def _members(value) -> tuple:
@@ -167,7 +172,7 @@ def _members(value) -> tuple:
 def _valid_continuation(scales) -> bool:
     """Effort scales (None: unlimited, else a number >= 1) ending with 1.0."""
     return bool(scales) and scales[-1] == 1.0 and all(
-        c is None or (isinstance(c, int | float) and not isinstance(c, bool) and c >= 1)
+        c is None or (_is_number(c) and c >= 1)
         for c in scales)
 
 
@@ -433,18 +438,17 @@ class Strategy:
             raise ProblemError(f"Strategy.mesh_tolerance must be None or finite and > 0, "
                                f"got {self.mesh_tolerance!r}")
         if self.reject_miss is not None and not (
-                isinstance(self.reject_miss, int | float) and not isinstance(self.reject_miss, bool)
-                and math.isfinite(self.reject_miss) and self.reject_miss > 0):
+                _is_number(self.reject_miss) and math.isfinite(self.reject_miss)
+                and self.reject_miss > 0):
             raise ProblemError(f"Strategy.reject_miss must be None or finite and > 0 (rad, "
                                f"rad/s), got {self.reject_miss!r}")
         if self.budget_s is not None and not (
-                isinstance(self.budget_s, int | float) and not isinstance(self.budget_s, bool)
-                and math.isfinite(self.budget_s) and self.budget_s > 0):
+                _is_number(self.budget_s) and math.isfinite(self.budget_s)
+                and self.budget_s > 0):
             raise ProblemError(f"Strategy.budget_s must be None or finite and > 0 (s), "
                                f"got {self.budget_s!r}")
         if not self.hop_sigmas or not all(
-                isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
-                and v > 0 for v in self.hop_sigmas):
+                _is_number(v) and math.isfinite(v) and v > 0 for v in self.hop_sigmas):
             raise ProblemError(f"Strategy.hop_sigmas must be finite amplitudes > 0 (rad), "
                                f"got {self.hop_sigmas!r}")
         for name in ("densify", "mesh_restart"):
