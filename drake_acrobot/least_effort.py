@@ -26,6 +26,8 @@ refined on 385 it misses by 0.0095: a swing-up within its limits that 49 knots c
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
+from concurrent.futures import Executor, as_completed
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -139,40 +141,38 @@ misses by 0.36-0.58 rad on the random acrobots 1, 15 and 16 and by 8.5 on random
 a figure of a grid too coarse for the swing-up rather than of the chain."""
 
 
-def least_effort(problem, *, starts: int = 6, seed: int = 0, solver: str = "ipopt",
-                 max_iterations: int = 500, tolerance: float = 1e-6,
+def least_effort(problem, *, starts: int | Sequence[Start] = 6, seed: int = 0,
+                 solver: str = "ipopt", max_iterations: int = 500, tolerance: float = 1e-6,
                  accuracy: float | None = None, max_knots: int = 401,
-                 collocation: str = "numpy", progress=None) -> LeastEffort | None:
+                 collocation: str = "numpy", executor: Executor | None = None,
+                 progress=None) -> LeastEffort | None:
     """The least factor on ``problem``'s effort limits at which a swing-up of its duration
-    on its knots was found, from ``starts`` of the search's starts (the straight line and
-    its perturbations of ``seed``, :func:`~drake_acrobot.strategy.initial_guess`), each
-    solved with the weights of :data:`PEAK_WEIGHTS` in turn; None if no solve converged.
-    ``accuracy`` (rad, rad/s; None: none): where the least found has a segment that,
-    integrated on its own, misses its next knot by more, it is re-solved (the last weight) on
-    twice the segments, up to :data:`ACCURACY_DOUBLINGS` times and ``max_knots`` knots, and the
-    factor is that of the finest knots solved (their number in ``LeastEffort.samples``).
-    ``collocation``: how the defects are stated (``Strategy.collocation``). ``progress``
-    (optional) receives one line per solver call."""
-    from .strategy import initial_guess
-
-    knots, params = problem.knots, problem.params
-    reports: list[StageReport] = []
+    on its knots was found, from ``starts`` (a number: the straight line and its
+    perturbations of ``seed``; or the search's own :class:`~drake_acrobot.stages.Start` s,
+    their guesses :func:`~drake_acrobot.strategy.initial_guess`), each solved with the
+    weights of :data:`PEAK_WEIGHTS` in turn (:func:`least_effort_path`, one task per start
+    on ``executor``, None: one after another here); None if no solve converged. The least
+    over the starts in their order (ties: the earlier), so it does not depend on which task
+    ends first. ``accuracy`` (rad, rad/s; None: none): where the least found has a segment
+    that, integrated on its own, misses its next knot by more, it is re-solved (the last
+    weight) on twice the segments, up to :data:`ACCURACY_DOUBLINGS` times and ``max_knots``
+    knots, and the factor is that of the finest knots solved (their number in
+    ``LeastEffort.samples``). ``collocation``: how the defects are stated
+    (``Strategy.collocation``). ``progress`` (optional) receives one line per solver call."""
+    params = problem.params
+    tried = [Start(j) for j in range(starts)] if isinstance(starts, int) else list(starts)
+    jobs = [(problem, start, seed, solver, max_iterations, tolerance, collocation)
+            for start in tried]
+    paths = _run_paths(jobs, executor, progress)
+    reports = [report for path in paths for report in path]
     best = None
-    for j in range(starts):
-        label = Start(j).label
-        guess = (initial_guess(problem, Start(j), knots, seed), None)
-        for k, weight in enumerate(PEAK_WEIGHTS):
-            report = _solve(problem, knots, weight, guess, label, solver, max_iterations,
-                            tolerance, warm_start=k > 0, collocation=collocation)
-            reports.append(report)
-            if progress is not None:
-                progress(report.describe())
+    for path in paths:
+        for report in path:
             if not report.success:
-                break
+                continue
             scale, peaks = _scale(params, report.samples[2])
             if best is None or scale < best[0]:
-                best = (scale, peaks, label, report.samples)
-            guess = hermite_trajectories(params, *report.samples)
+                best = (scale, peaks, report.start, report.samples)
     if best is None:
         return None
     scale, peaks, label, samples = best
@@ -195,6 +195,42 @@ def least_effort(problem, *, starts: int = 6, seed: int = 0, solver: str = "ipop
         scale, peaks = _scale(params, samples[2])
         worst = float(np.max(knot_integration_errors(params, *samples)))
     return LeastEffort(scale, peaks, label, samples, worst, tuple(reports))
+
+
+def _run_paths(jobs, executor, progress) -> list[tuple[StageReport, ...]]:
+    """:func:`least_effort_path` of every job, in job order; each path told to ``progress``
+    as it ends."""
+    def said(path):
+        for report in path if progress is not None else ():
+            progress(report.describe())
+        return path
+
+    if executor is None:
+        return [said(least_effort_path(*job)) for job in jobs]
+    futures = {executor.submit(least_effort_path, *job): k for k, job in enumerate(jobs)}
+    paths: list = [None] * len(jobs)
+    for future in as_completed(futures):
+        paths[futures[future]] = said(future.result())
+    return paths
+
+
+def least_effort_path(problem, start: Start, seed: int, solver: str, max_iterations: int,
+                      tolerance: float, collocation: str) -> tuple[StageReport, ...]:
+    """One start's least-effort solves on the problem's knots: from its guess, then each
+    weight of :data:`PEAK_WEIGHTS` warm-started from the last, up to the first that fails."""
+    from .strategy import initial_guess  # the strategy's module imports the planner's
+
+    knots, params = problem.knots, problem.params
+    guess = (initial_guess(problem, start, knots, seed), None)
+    path: list[StageReport] = []
+    for k, weight in enumerate(PEAK_WEIGHTS):
+        report = _solve(problem, knots, weight, guess, start.label, solver, max_iterations,
+                        tolerance, warm_start=k > 0, collocation=collocation)
+        path.append(report)
+        if not report.success:
+            break
+        guess = hermite_trajectories(params, *report.samples)
+    return tuple(path)
 
 
 def _solve(problem, knots, weight, guess, label, solver, max_iterations, tolerance,

@@ -346,6 +346,13 @@ class Strategy:
             13-15 s on the random acrobots no search plans, 1.466, 1.237 and 1.868 times their
             limits against 1.465, 1.227 and 1.749 from CasADi's 24 least-peak starts); where
             that is within the limits, the plan goes on from that swing-up. 0: not computed.
+        least_effort_families: where the least effort limits are looked for, the first
+            round's own starts too (:meth:`least_effort_starts_at`: its windings, S turns,
+            shoulder and late starts, at a fixed duration; not the pumping rollouts), the
+            tasks on the plan's workers. Measured (docs/benchmarks.md, stop 53): random
+            acrobot 5 at seed 1, whose six straight-line starts found nothing within its
+            limits (1.22 times them), finds a swing-up within them from its second start
+            (the elbow turned once).
         reject_miss: where a mesh tolerance is asked, a plan whose worst segment still misses
             its next knot by more than this (rad, rad/s; ``DEFAULT_REJECT_MISS``) after the
             mesh (and densify) is rejected: its knots are no trajectory of the model, only of
@@ -404,6 +411,7 @@ class Strategy:
     collocation: str = "numpy"
     scale_inputs: bool = True
     least_effort_starts: int = 6
+    least_effort_families: bool = True
     reject_miss: float | None = DEFAULT_REJECT_MISS
 
     def __post_init__(self) -> None:
@@ -451,7 +459,7 @@ class Strategy:
                 _is_number(v) and math.isfinite(v) and v > 0 for v in self.hop_sigmas):
             raise ProblemError(f"Strategy.hop_sigmas must be finite amplitudes > 0 (rad), "
                                f"got {self.hop_sigmas!r}")
-        for name in ("densify", "mesh_restart"):
+        for name in ("densify", "mesh_restart", "least_effort_families"):
             if not isinstance(getattr(self, name), bool):
                 raise ProblemError(f"Strategy.{name} must be True or False, "
                                    f"got {getattr(self, name)!r}")
@@ -546,6 +554,23 @@ class Strategy:
         chains have none."""
         three = ((0.5, 1.5),) if problem.params.n_links == 3 else ()
         return _by_links(self.late_elbows, problem, ((0.5, 1),), three)
+
+    def least_effort_starts_at(self, problem) -> list[Start]:
+        """The least-effort solves' starts: the ``least_effort_starts`` straight-line ones
+        (the line and its perturbations), then with ``least_effort_families`` the first
+        round's others whose guess differs (:meth:`starts` without the pumping rollouts,
+        each at a fixed duration: ``free`` dropped, so the label says what is solved);
+        none without ``least_effort_starts``."""
+        line = [Start(j) for j in range(self.least_effort_starts)]
+        if not (line and self.least_effort_families):
+            return line
+        out, seen = list(line), {_guess_of(start) for start in line}
+        for start in self.starts(problem, 0, self._perturbed_starts(problem)):
+            start = replace(start, free=False)
+            if _guess_of(start) not in seen:
+                seen.add(_guess_of(start))
+                out.append(start)
+        return out
 
     def pumps(self, problem) -> bool:
         """``pumping_starts``, or by default for more than two links. Measured
@@ -937,6 +962,15 @@ class Strategy:
     def local_path(self, problem) -> tuple:
         """The stages of a retimed optimum: a Refine on the problem's grid."""
         return (Refine(problem.knots, None, None, self.tolerance, 1.0),)
+
+
+def _guess_of(start: Start) -> tuple:
+    """What :func:`initial_guess` builds a start's guess from (its perturbation's draw only
+    where it is perturbed)."""
+    draw = start.index if start.perturbed and start.index > 0 else 0
+    turn = ((start.winding, start.joint, start.mode, start.onset, start.counter)
+            if start.winding else ())
+    return draw, start.duration, turn
 
 
 def _by_links(value, problem, two, more):

@@ -366,8 +366,9 @@ def plan_swingup(
         if not answer.success and (missed or not optima):
             # knots that missed the model even meshed: a swing-up may need finer ones
             looked = _finer(problem) if missed else problem
-            answer, stages, least = _least_effort(looked, strategy, seed_solver, answer,
-                                                   stages, progress)
+            with worker_pool(strategy, executor) as pool:
+                answer, stages, least = _least_effort(looked, strategy, seed_solver, answer,
+                                                       stages, pool, progress)
             if least is not None and least.scale <= 1.0:
                 problem, answer, stages, optima, notes = _from_least_effort(
                     problem, looked, strategy, name, refiner, least, answer, stages, progress)
@@ -412,19 +413,20 @@ def _finer(problem: SwingUpProblem) -> SwingUpProblem:
     return replace(problem, knots=max(problem.knots, min(4 * problem.knots - 3, MAX_KNOTS)))
 
 
-def _least_effort(problem, strategy, solver, answer, stages, progress):
-    """A failed search's answer with the least effort limits found (``Strategy.
-    least_effort_starts``) in its status: (answer, stages with its solver calls, LeastEffort or
-    None)."""
-    if not (problem.params.limited and strategy.least_effort_starts):
+def _least_effort(problem, strategy, solver, answer, stages, pool, progress):
+    """A failed search's answer with the least effort limits found (from
+    ``Strategy.least_effort_starts_at``, the tasks on ``pool``) in its status: (answer,
+    stages with its solver calls, LeastEffort or None)."""
+    starts = strategy.least_effort_starts_at(problem)
+    if not (problem.params.limited and starts):
         return answer, stages, None
-    least = least_effort(problem, starts=strategy.least_effort_starts, seed=strategy.seed,
-                         solver=solver, tolerance=strategy.seed_tolerance,
-                         accuracy=strategy.mesh_tolerance, max_knots=MAX_KNOTS,
-                         collocation=strategy.collocation, progress=progress)
+    least = least_effort(problem, starts=starts, seed=strategy.seed, solver=solver,
+                         tolerance=strategy.seed_tolerance, accuracy=strategy.mesh_tolerance,
+                         max_knots=MAX_KNOTS, collocation=strategy.collocation,
+                         executor=pool, progress=progress)
     if least is None:
         said = (f"; no swing-up was found with any effort limits either (least-effort "
-                f"solves from {strategy.least_effort_starts} starts)")
+                f"solves from {len(starts)} starts)")
         return replace(answer, status=answer.status + said), stages, None
     return (replace(answer, status=f"{answer.status}; {least.describe(problem)}"),
             (*stages, *least.reports), least)

@@ -6,12 +6,13 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
+import drake_acrobot.least_effort as le
 import drake_acrobot.swingup as su
 from drake_acrobot.errors import ProblemError
 from drake_acrobot.least_effort import LeastEffort, least_effort, least_effort_program
 from drake_acrobot.params import AcrobotParams, default_params
-from drake_acrobot.stages import StageReport
-from drake_acrobot.strategy import Strategy
+from drake_acrobot.stages import StageReport, Start
+from drake_acrobot.strategy import InProcess, Strategy, _guess_of
 from drake_acrobot.swingup import SwingUpProblem, plan_swingup
 
 
@@ -114,10 +115,12 @@ def test_a_failed_plan_states_the_least_effort_limits(monkeypatch, scripted):
         assert asked == [] and plan.least_effort is None
         assert "least effort" not in plan.status
     elif scripted == "none":
-        assert asked[0]["starts"] == 4 and plan.least_effort is None
+        starts = strategy.least_effort_starts_at(problem)
+        assert asked[0]["starts"] == starts and plan.least_effort is None
+        assert [s.index for s in starts[:4]] == [0, 1, 2, 3] and len(starts) > 4
         assert asked[0]["collocation"] == "auto"  # the strategy's own
         assert plan.status.endswith("no swing-up was found with any effort limits either "
-                                    "(least-effort solves from 4 starts)")
+                                    f"(least-effort solves from {len(starts)} starts)")
     else:
         assert plan.least_effort is found
         assert plan.status.endswith(found.describe(problem))
@@ -144,8 +147,8 @@ def test_a_swing_up_within_the_limits_is_planned_where_the_search_found_none(mon
     strong = AcrobotParams(masses=(1.0, 1.0), lengths=(1.0, 1.0), torque_limit=50.0)
     problem = SwingUpProblem(strong, knots=21)
     monkeypatch.setattr(su, "search", lambda problem, *args: _failing_search(problem))
-    plan = plan_swingup(problem, solver="snopt", strategy=Strategy(workers=1,
-                                                                   least_effort_starts=2))
+    plan = plan_swingup(problem, solver="snopt", strategy=Strategy(
+        workers=1, least_effort_starts=2, least_effort_families=False))
     assert plan.least_effort is not None and plan.least_effort.scale <= 1.0
     assert plan.success, plan.status
     assert plan.notes[0].startswith("the search found no plan; the plan is re-solved on 21 "
@@ -171,3 +174,56 @@ def test_a_failed_re_solve_from_the_least_effort_limits_says_so(monkeypatch):
     assert plan.status.endswith("re-solving that swing-up for least effort at the limits "
                                 "failed: " + refused.describe())
     assert plan.stages[-1] is refused
+
+
+def test_the_least_effort_starts_are_the_line_then_the_first_rounds_other_shapes():
+    problem = SwingUpProblem(default_params(2), knots=11)
+    strategy = Strategy(least_effort_starts=3)
+    starts = strategy.least_effort_starts_at(problem)
+    assert starts[:3] == [Start(0), Start(1), Start(2)]
+    guesses = [_guess_of(s) for s in starts]
+    assert len(set(guesses)) == len(guesses)  # no guess solved twice
+    first_round = {_guess_of(s) for s in strategy.starts(problem, 0, strategy.starts_for(
+        problem)) if s.pump is None}
+    assert set(guesses) == first_round | {_guess_of(Start(j)) for j in range(3)}
+    assert not any(s.free or s.pump is not None for s in starts)
+    assert replace(strategy, least_effort_families=False).least_effort_starts_at(
+        problem) == starts[:3]
+    assert replace(strategy, least_effort_starts=0).least_effort_starts_at(problem) == []
+    with pytest.raises(ProblemError, match="least_effort_families"):
+        Strategy(least_effort_families=1)
+
+
+def _scripted_path(scales):
+    """least_effort_path stand-in: a start's solves peaking at ``scales`` x the limit of 10
+    N*m (None: a failed solve), on the knots of the straight line."""
+    def path(problem, start, *args):
+        t = np.linspace(0.0, problem.duration, problem.knots)
+        x = np.linspace(problem.x_start, problem.x_goal, problem.knots)
+        out = []
+        for scale in scales[start.index]:
+            u = np.full((problem.knots, 1), np.nan if scale is None else 10.0 * scale)
+            out.append(StageReport("least-effort", start.label, problem.knots, "ipopt",
+                                   "numpy", scale is not None, "scripted", 1.0, 0.1, 5, 6,
+                                   samples=(t, x, u)))
+            if scale is None:
+                break
+        return tuple(out)
+    return path
+
+
+def test_the_least_found_does_not_depend_on_which_start_ends_first(monkeypatch):
+    # Starts 1 and 2 reach the same least peak (scripted); whatever order their tasks end
+    # in, the earlier start's is the least found, and the reports keep the starts' order.
+    problem = SwingUpProblem(default_params(2), knots=11)
+    scales = {0: (3.0, 2.0), 1: (1.5, 0.8), 2: (0.8, None), 3: (None,)}
+    monkeypatch.setattr(le, "least_effort_path", _scripted_path(scales))
+    monkeypatch.setattr(le, "as_completed", lambda futures: reversed(list(futures)))
+    lines = []
+    for executor in (None, InProcess()):  # the tasks here, or ending last first
+        least = least_effort(problem, starts=4, executor=executor, progress=lines.append)
+        assert least.scale == pytest.approx(0.8) and least.start == "start 2"
+        assert [r.start for r in least.reports] == ["start 1"] * 2 + ["start 2"] * 2 + [
+            "start 3"] * 2 + ["start 4"]
+    assert len(lines) == 2 * 7
+    assert "start 1" in lines[0] and "start 4" in lines[7]  # told as each path ends
