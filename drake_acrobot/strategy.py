@@ -346,13 +346,13 @@ class Strategy:
             13-15 s on the random acrobots no search plans, 1.466, 1.237 and 1.868 times their
             limits against 1.465, 1.227 and 1.749 from CasADi's 24 least-peak starts); where
             that is within the limits, the plan goes on from that swing-up. 0: not computed.
-        least_effort_families: where the least effort limits are looked for, the first
-            round's own starts too (:meth:`least_effort_starts_at`: its windings, S turns,
-            shoulder and late starts, at a fixed duration; not the pumping rollouts), the
-            tasks on the plan's workers. Measured (docs/benchmarks.md, stop 53): random
-            acrobot 5 at seed 1, whose six straight-line starts found nothing within its
-            limits (1.22 times them), finds a swing-up within them from its second start
-            (the elbow turned once).
+        least_effort_families: where the ``least_effort_starts`` find no swing-up within
+            the limits, the first round's own starts too (:meth:`least_effort_rounds`: its
+            windings, S turns, shoulder and late starts, at a fixed duration; not the
+            pumping rollouts); every start a task on the plan's workers. Measured
+            (docs/benchmarks.md, stop 53): random acrobot 5 plans at each of seeds 0-3
+            (without: at 0 and 2; at 1 and 3 its straight-line starts found no swing-up
+            within its limits and it failed), from the elbow turned once at 1 and 3.
         reject_miss: where a mesh tolerance is asked, a plan whose worst segment still misses
             its next knot by more than this (rad, rad/s; ``DEFAULT_REJECT_MISS``) after the
             mesh (and densify) is rejected: its knots are no trajectory of the model, only of
@@ -555,22 +555,23 @@ class Strategy:
         three = ((0.5, 1.5),) if problem.params.n_links == 3 else ()
         return _by_links(self.late_elbows, problem, ((0.5, 1),), three)
 
-    def least_effort_starts_at(self, problem) -> list[Start]:
-        """The least-effort solves' starts: the ``least_effort_starts`` straight-line ones
-        (the line and its perturbations), then with ``least_effort_families`` the first
-        round's others whose guess differs (:meth:`starts` without the pumping rollouts,
-        each at a fixed duration: ``free`` dropped, so the label says what is solved);
-        none without ``least_effort_starts``."""
+    def least_effort_rounds(self, problem) -> list[list[Start]]:
+        """The least-effort solves' starts, in rounds: the ``least_effort_starts``
+        straight-line ones (the line and its perturbations), then, with
+        ``least_effort_families``, the first round's others whose guess differs
+        (:meth:`starts` without the pumping rollouts, each at a fixed duration: ``free``
+        dropped, so the label says what is solved), for where the first round found no
+        swing-up within the limits; no rounds without ``least_effort_starts``."""
         line = [Start(j) for j in range(self.least_effort_starts)]
-        if not (line and self.least_effort_families):
-            return line
-        out, seen = list(line), {_guess_of(start) for start in line}
+        if not line:
+            return []
+        others, seen = [], {_guess_of(start) for start in line}
         for start in self.starts(problem, 0, self._perturbed_starts(problem)):
             start = replace(start, free=False)
             if _guess_of(start) not in seen:
                 seen.add(_guess_of(start))
-                out.append(start)
-        return out
+                others.append(start)
+        return [line, others] if self.least_effort_families and others else [line]
 
     def pumps(self, problem) -> bool:
         """``pumping_starts``, or by default for more than two links. Measured

@@ -414,22 +414,35 @@ def _finer(problem: SwingUpProblem) -> SwingUpProblem:
 
 
 def _least_effort(problem, strategy, solver, answer, stages, pool, progress):
-    """A failed search's answer with the least effort limits found (from
-    ``Strategy.least_effort_starts_at``, the tasks on ``pool``) in its status: (answer,
-    stages with its solver calls, LeastEffort or None)."""
-    starts = strategy.least_effort_starts_at(problem)
-    if not (problem.params.limited and starts):
+    """A failed search's answer with the least effort limits found (from the rounds of
+    ``Strategy.least_effort_rounds`` until one finds them within the limits; the tasks on
+    ``pool``) in its status: (answer, stages with its solver calls, LeastEffort (its
+    reports every round's) or None)."""
+    if not problem.params.limited:
         return answer, stages, None
-    least = least_effort(problem, starts=starts, seed=strategy.seed, solver=solver,
-                         tolerance=strategy.seed_tolerance, accuracy=strategy.mesh_tolerance,
-                         max_knots=MAX_KNOTS, collocation=strategy.collocation,
-                         executor=pool, progress=progress)
-    if least is None:
+    found, reports, tried = None, [], 0
+    for starts in strategy.least_effort_rounds(problem):
+        if found is not None and found.scale <= 1.0:
+            break
+        tried += len(starts)
+        least = least_effort(problem, starts=starts, seed=strategy.seed, solver=solver,
+                             tolerance=strategy.seed_tolerance,
+                             accuracy=strategy.mesh_tolerance, max_knots=MAX_KNOTS,
+                             collocation=strategy.collocation, executor=pool,
+                             progress=progress)
+        if least is not None:
+            reports.extend(least.reports)
+            found = least if found is None or least.scale < found.scale else found
+    if not tried:
+        return answer, stages, None
+    if found is None:
         said = (f"; no swing-up was found with any effort limits either (least-effort "
-                f"solves from {len(starts)} starts)")
+                f"solves from {tried} starts)")
         return replace(answer, status=answer.status + said), stages, None
-    return (replace(answer, status=f"{answer.status}; {least.describe(problem)}"),
-            (*stages, *least.reports), least)
+    if len(reports) > len(found.reports):  # another round's solves too
+        found = replace(found, reports=tuple(reports))
+    return (replace(answer, status=f"{answer.status}; {found.describe(problem)}"),
+            (*stages, *reports), found)
 
 
 def _from_least_effort(problem, looked, strategy, name, refiner, least, failed, stages,

@@ -102,8 +102,8 @@ def test_a_failed_plan_states_the_least_effort_limits(monkeypatch, scripted):
     asked = []
 
     def fake_least(problem, **kwargs):
-        asked.append(kwargs)
-        return found if scripted == "found" else None
+        asked.append(kwargs)  # "found": the line's round above the limits, the next none
+        return found if scripted == "found" and len(asked) == 1 else None
 
     monkeypatch.setattr(su, "search", lambda problem, *args: _failing_search(problem))
     monkeypatch.setattr(su, "least_effort", fake_least)
@@ -115,14 +115,15 @@ def test_a_failed_plan_states_the_least_effort_limits(monkeypatch, scripted):
         assert asked == [] and plan.least_effort is None
         assert "least effort" not in plan.status
     elif scripted == "none":
-        starts = strategy.least_effort_starts_at(problem)
-        assert asked[0]["starts"] == starts and plan.least_effort is None
-        assert [s.index for s in starts[:4]] == [0, 1, 2, 3] and len(starts) > 4
+        line, others = strategy.least_effort_rounds(problem)
+        assert [a["starts"] for a in asked] == [line, others] and plan.least_effort is None
+        assert [s.index for s in line] == [0, 1, 2, 3]
         assert asked[0]["collocation"] == "auto"  # the strategy's own
+        count = len(line) + len(others)
         assert plan.status.endswith("no swing-up was found with any effort limits either "
-                                    f"(least-effort solves from {len(starts)} starts)")
+                                    f"(least-effort solves from {count} starts)")
     else:
-        assert plan.least_effort is found
+        assert len(asked) == 2 and plan.least_effort == found
         assert plan.status.endswith(found.describe(problem))
         assert "1.5 times the chain's, above them (|u1| <= 15 N*m; start 1" in plan.status
         assert plan.stages[-1] is call and plan.work["ipopt_iterations"] == 30 + 25
@@ -147,8 +148,8 @@ def test_a_swing_up_within_the_limits_is_planned_where_the_search_found_none(mon
     strong = AcrobotParams(masses=(1.0, 1.0), lengths=(1.0, 1.0), torque_limit=50.0)
     problem = SwingUpProblem(strong, knots=21)
     monkeypatch.setattr(su, "search", lambda problem, *args: _failing_search(problem))
-    plan = plan_swingup(problem, solver="snopt", strategy=Strategy(
-        workers=1, least_effort_starts=2, least_effort_families=False))
+    plan = plan_swingup(problem, solver="snopt", strategy=Strategy(workers=1,
+                                                                   least_effort_starts=2))
     assert plan.least_effort is not None and plan.least_effort.scale <= 1.0
     assert plan.success, plan.status
     assert plan.notes[0].startswith("the search found no plan; the plan is re-solved on 21 "
@@ -176,22 +177,56 @@ def test_a_failed_re_solve_from_the_least_effort_limits_says_so(monkeypatch):
     assert plan.stages[-1] is refused
 
 
-def test_the_least_effort_starts_are_the_line_then_the_first_rounds_other_shapes():
+def test_the_least_effort_rounds_are_the_line_then_the_first_rounds_other_shapes():
     problem = SwingUpProblem(default_params(2), knots=11)
     strategy = Strategy(least_effort_starts=3)
-    starts = strategy.least_effort_starts_at(problem)
-    assert starts[:3] == [Start(0), Start(1), Start(2)]
-    guesses = [_guess_of(s) for s in starts]
+    line, others = strategy.least_effort_rounds(problem)
+    assert line == [Start(0), Start(1), Start(2)]
+    guesses = [_guess_of(s) for s in line + others]
     assert len(set(guesses)) == len(guesses)  # no guess solved twice
     first_round = {_guess_of(s) for s in strategy.starts(problem, 0, strategy.starts_for(
         problem)) if s.pump is None}
     assert set(guesses) == first_round | {_guess_of(Start(j)) for j in range(3)}
-    assert not any(s.free or s.pump is not None for s in starts)
-    assert replace(strategy, least_effort_families=False).least_effort_starts_at(
-        problem) == starts[:3]
-    assert replace(strategy, least_effort_starts=0).least_effort_starts_at(problem) == []
+    assert not any(s.free or s.pump is not None for s in others)
+    assert replace(strategy, least_effort_families=False).least_effort_rounds(
+        problem) == [line]
+    assert replace(strategy, least_effort_starts=0).least_effort_rounds(problem) == []
     with pytest.raises(ProblemError, match="least_effort_families"):
         Strategy(least_effort_families=1)
+
+
+@pytest.mark.parametrize("line_scale", [0.9, 1.5, None])
+def test_the_first_rounds_shapes_are_tried_only_where_the_line_finds_none_within(
+        monkeypatch, line_scale):
+    # The search fails (scripted); the line's least-effort round ends within the limits
+    # (0.9: the plan goes on from it), above them or nowhere (the other shapes are tried
+    # too, and their 1.2 is the least found).
+    problem = SwingUpProblem(default_params(2), knots=11)
+    strategy = Strategy(workers=1, least_effort_starts=2)
+    line, others = strategy.least_effort_rounds(problem)
+    asked = []
+
+    def fake_least(problem, **kwargs):
+        asked.append(kwargs["starts"])
+        scale = line_scale if kwargs["starts"] == line else 1.2
+        if scale is None:
+            return None
+        call = StageReport("least-effort", kwargs["starts"][0].label, 11, "ipopt", "numpy",
+                           True, "scripted", 1.0, 0.5, 25, 30)
+        return LeastEffort(scale, (10.0 * scale,), call.start, reports=(call,))
+
+    monkeypatch.setattr(su, "search", lambda problem, *args: _failing_search(problem))
+    monkeypatch.setattr(su, "least_effort", fake_least)
+    monkeypatch.setattr(su, "_from_least_effort", lambda problem, looked, strategy, name,
+                        refiner, least, failed, stages, progress: (problem, failed, stages,
+                                                                   (), ()))
+    plan = plan_swingup(problem, solver="snopt", strategy=strategy)
+    assert asked == ([line] if line_scale == 0.9 else [line, others])
+    least = plan.least_effort
+    assert least.scale == (0.9 if line_scale == 0.9 else 1.2)
+    assert [r.start for r in least.reports] == [s[0].label for s in asked][
+        (line_scale is None):]  # every round's solves that found a swing-up
+    assert plan.work["ipopt_iterations"] == 30 + 25 * len(least.reports)  # search's 30
 
 
 def _scripted_path(scales):

@@ -98,11 +98,11 @@ def test_a_plan_of_knots_that_miss_fails_and_states_its_least_effort_limits(monk
         return
     assert not plan.success and plan.optima == (optimum,) and plan.knots == 11
     assert plan.status.startswith("no swing-up whose knots obey the model was found")
-    count = len(asked[0][1]["starts"])  # the line's 6 and the first round's other shapes
+    count = sum(len(kwargs["starts"]) for _, kwargs in asked)  # the line's, then the rest
     assert count > Strategy().least_effort_starts
     assert plan.status.endswith("no swing-up was found with any effort limits either "
                                 f"(least-effort solves from {count} starts)")
-    assert [knots for knots, _ in asked] == [41]  # four times the segments: su._finer
+    assert [knots for knots, _ in asked] == [41, 41]  # four times the segments: su._finer
     assert asked[0][1]["accuracy"] == Strategy().mesh_tolerance
 
 
