@@ -341,7 +341,9 @@ class Strategy:
         least_effort_starts: where no start completes (or the best plan is rejected:
             ``reject_miss``) and the chain has effort limits, the failed plan says the least
             factor on them at which a swing-up of its duration was found, from this many
-            starts (:func:`~drake_acrobot.least_effort.least_effort`, refined until its knots
+            straight-line starts (the line and its perturbations; then, see
+            ``least_effort_families``, the first round's other shapes:
+            :func:`~drake_acrobot.least_effort.least_effort`, refined until its knots
             obey the model to ``mesh_tolerance``; measured, docs/benchmarks.md, stop 40:
             13-15 s on the random acrobots no search plans, 1.466, 1.237 and 1.868 times their
             limits against 1.465, 1.227 and 1.749 from CasADi's 24 least-peak starts); where
