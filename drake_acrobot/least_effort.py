@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Sequence
-from concurrent.futures import Executor, as_completed
+from concurrent.futures import Executor
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -151,7 +151,7 @@ def least_effort(problem, *, starts: int | Sequence[Start] = 6, seed: int = 0,
     perturbations of ``seed``; or the search's own :class:`~drake_acrobot.stages.Start` s,
     their guesses :func:`~drake_acrobot.strategy.initial_guess`), each solved with the
     weights of :data:`PEAK_WEIGHTS` in turn (:func:`least_effort_path`, one task per start
-    on ``executor``, None: one after another here); None if no solve converged. The least
+    on ``executor``, None: each at once here); None if no solve converged. The least
     over the starts in their order (ties: the earlier), so it does not depend on which task
     ends first. ``accuracy`` (rad, rad/s; None: none): where the least found has a segment
     that, integrated on its own, misses its next knot by more, it is re-solved (the last
@@ -163,7 +163,9 @@ def least_effort(problem, *, starts: int | Sequence[Start] = 6, seed: int = 0,
     tried = [Start(j) for j in range(starts)] if isinstance(starts, int) else list(starts)
     jobs = [(problem, start, seed, solver, max_iterations, tolerance, collocation)
             for start in tried]
-    paths = _run_paths(jobs, executor, progress)
+    from .strategy import InProcess, run_tasks  # the strategy's module imports the planner's
+
+    paths = run_tasks(executor or InProcess(), jobs, progress, task=least_effort_path)
     reports = [report for path in paths for report in path]
     best = None
     for path in paths:
@@ -195,23 +197,6 @@ def least_effort(problem, *, starts: int | Sequence[Start] = 6, seed: int = 0,
         scale, peaks = _scale(params, samples[2])
         worst = float(np.max(knot_integration_errors(params, *samples)))
     return LeastEffort(scale, peaks, label, samples, worst, tuple(reports))
-
-
-def _run_paths(jobs, executor, progress) -> list[tuple[StageReport, ...]]:
-    """:func:`least_effort_path` of every job, in job order; each path told to ``progress``
-    as it ends."""
-    def said(path):
-        for report in path if progress is not None else ():
-            progress(report.describe())
-        return path
-
-    if executor is None:
-        return [said(least_effort_path(*job)) for job in jobs]
-    futures = {executor.submit(least_effort_path, *job): k for k, job in enumerate(jobs)}
-    paths: list = [None] * len(jobs)
-    for future in as_completed(futures):
-        paths[futures[future]] = said(future.result())
-    return paths
 
 
 def least_effort_path(problem, start: Start, seed: int, solver: str, max_iterations: int,

@@ -1443,10 +1443,11 @@ class Candidate:
         return next(r for r in reversed(self.reports) if r.stage in ("seed", "refine")).samples
 
 
-def run_tasks(pool: Executor, jobs: list, say) -> list[tuple[StageReport, ...]]:
-    """Submit ``jobs`` (argument tuples of :func:`run_path`), report each as it finishes, and
-    return their results in job order."""
-    futures = {pool.submit(_task, *job): k for k, job in enumerate(jobs)}
+def run_tasks(pool: Executor, jobs: list, say, task=_task) -> list[tuple[StageReport, ...]]:
+    """Submit ``jobs`` (argument tuples of ``task``, by default :func:`run_path`; each task
+    returns its reports), report each as it finishes, and return their results in job
+    order."""
+    futures = {pool.submit(task, *job): k for k, job in enumerate(jobs)}
     results: list = [None] * len(jobs)
     for future in as_completed(futures):
         reports = future.result()

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 import drake_acrobot.least_effort as le
+import drake_acrobot.strategy as strategy_module
 import drake_acrobot.swingup as su
 from drake_acrobot.errors import ProblemError
 from drake_acrobot.least_effort import LeastEffort, least_effort, least_effort_program
@@ -253,12 +254,13 @@ def test_the_least_found_does_not_depend_on_which_start_ends_first(monkeypatch):
     problem = SwingUpProblem(default_params(2), knots=11)
     scales = {0: (3.0, 2.0), 1: (1.5, 0.8), 2: (0.8, None), 3: (None,)}
     monkeypatch.setattr(le, "least_effort_path", _scripted_path(scales))
-    monkeypatch.setattr(le, "as_completed", lambda futures: reversed(list(futures)))
+    monkeypatch.setattr(strategy_module, "as_completed", lambda futures: reversed(list(
+        futures)))  # the tasks end last first
     lines = []
-    for executor in (None, InProcess()):  # the tasks here, or ending last first
+    for executor in (None, InProcess()):
         least = least_effort(problem, starts=4, executor=executor, progress=lines.append)
         assert least.scale == pytest.approx(0.8) and least.start == "start 2"
         assert [r.start for r in least.reports] == ["start 1"] * 2 + ["start 2"] * 2 + [
             "start 3"] * 2 + ["start 4"]
     assert len(lines) == 2 * 7
-    assert "start 1" in lines[0] and "start 4" in lines[7]  # told as each path ends
+    assert "start 4" in lines[0] and "start 3" in lines[1]  # told as each path ends
