@@ -341,20 +341,27 @@ class Strategy:
         least_effort_starts: where no start completes (or the best plan is rejected:
             ``reject_miss``) and the chain has effort limits, the failed plan says the least
             factor on them at which a swing-up of its duration was found, from this many
-            straight-line starts (the line and its perturbations; then, see
-            ``least_effort_families``, the first round's other shapes:
+            straight-line starts (the line and its perturbations, with the line's wider S
+            turns, ``least_effort_s_windings``; then, see ``least_effort_families``, the
+            first round's other shapes:
             :func:`~drake_acrobot.least_effort.least_effort`, refined until its knots
             obey the model to ``mesh_tolerance``; measured, docs/benchmarks.md, stop 40:
             13-15 s on the random acrobots no search plans, 1.466, 1.237 and 1.868 times their
             limits against 1.465, 1.227 and 1.749 from CasADi's 24 least-peak starts); where
             that is within the limits, the plan goes on from that swing-up. 0: not computed.
-        least_effort_families: where the ``least_effort_starts`` find no swing-up within
+        least_effort_families: where those straight-line starts find no swing-up within
             the limits, the first round's own starts too (:meth:`least_effort_rounds`: its
             windings, S turns, shoulder and late starts, at a fixed duration; not the
             pumping rollouts); every start a task on the plan's workers. Measured
             (docs/benchmarks.md, stop 53): random acrobot 5 plans at each of seeds 0-3
             (without: at 0 and 2; at 1 and 3 its straight-line starts found no swing-up
             within its limits and it failed), from the elbow turned once at 1 and 3.
+        least_effort_s_windings: the straight-line round of the least effort limits also
+            solves from the straight line, unperturbed, plus ``2 pi a sin(2 pi t/T)`` on the
+            first elbow for every entry ``a`` (revolutions one way, then back the other: a
+            wider S than the search's ``s_windings``, since a chain that cannot swing up
+            within its limits gains its energy more cheaply by spinning the elbow further;
+            :meth:`least_effort_rounds`); None: :meth:`least_effort_s_windings_for`.
         reject_miss: where a mesh tolerance is asked, a plan whose worst segment still misses
             its next knot by more than this (rad, rad/s; ``DEFAULT_REJECT_MISS``) after the
             mesh (and densify) is rejected: its knots are no trajectory of the model, only of
@@ -414,6 +421,7 @@ class Strategy:
     scale_inputs: bool = True
     least_effort_starts: int = 6
     least_effort_families: bool = True
+    least_effort_s_windings: tuple[float, ...] | ByLinks | None = None
     reject_miss: float | None = DEFAULT_REJECT_MISS
 
     def __post_init__(self) -> None:
@@ -497,6 +505,12 @@ class Strategy:
         if self.s_windings is not None and not all(_is_revolutions(a) for a in self.s_windings):
             raise ProblemError(f"Strategy.s_windings must be None or finite nonzero "
                                f"revolutions, got {self.s_windings!r}")
+        if not all(given is None or (isinstance(given, tuple)
+                                     and all(_is_revolutions(a) for a in given))
+                   for given in _members(self.least_effort_s_windings)):
+            raise ProblemError(f"Strategy.least_effort_s_windings must be None or a tuple of "
+                               f"finite nonzero revolutions (a ByLinks: each), "
+                               f"got {self.least_effort_s_windings!r}")
         for given in _members(self.continuations):
             _check_continuations(given)
         for name in ("pumping_starts", "local_lineages", "hold_longest"):
@@ -557,16 +571,27 @@ class Strategy:
         three = ((0.5, 1.5),) if problem.params.n_links == 3 else ()
         return _by_links(self.late_elbows, problem, ((0.5, 1),), three)
 
+    def least_effort_s_windings_for(self, problem) -> tuple[float, ...]:
+        """``least_effort_s_windings``, or by default (2, -2) for 2 links and none for more.
+        Measured (docs/benchmarks.md, stop 54): random acrobot 5's cheapest swing-up known
+        (77.895) spins the elbow 2.3 revolutions one way and 1.5 back; from the line plus an
+        S of -2 revolutions the least-effort solves reach 0.931 of its limits and, re-solved
+        at them, that optimum, where the search's S turns of 1.5 end at 1.28 and 4.7."""
+        return _by_links(self.least_effort_s_windings, problem, (2.0, -2.0), ())
+
     def least_effort_rounds(self, problem) -> list[list[Start]]:
         """The least-effort solves' starts, in rounds: the ``least_effort_starts``
-        straight-line ones (the line and its perturbations), then, with
-        ``least_effort_families``, the first round's others whose guess differs
-        (:meth:`starts` without the pumping rollouts, each at a fixed duration: ``free``
-        dropped, so the label says what is solved), for where the first round found no
-        swing-up within the limits; no rounds without ``least_effort_starts``."""
+        straight-line ones (the line and its perturbations) and the line with each
+        :meth:`least_effort_s_windings_for` S turn, then, with ``least_effort_families``,
+        the first round's others whose guess differs (:meth:`starts` without the pumping
+        rollouts, each at a fixed duration: ``free`` dropped, so the label says what is
+        solved), for where the first round found no swing-up within the limits; no rounds
+        without ``least_effort_starts``."""
         line = [Start(j) for j in range(self.least_effort_starts)]
         if not line:
             return []
+        line += [Start(0, a, mode=2, perturbed=False)
+                 for a in self.least_effort_s_windings_for(problem)]
         others, seen = [], {_guess_of(start) for start in line}
         for start in self.starts(problem, 0, self._perturbed_starts(problem)):
             start = replace(start, free=False)

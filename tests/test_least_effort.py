@@ -1,5 +1,6 @@
 """The least effort limits found for a swing-up: what a failed plan tells its user."""
 
+import math
 from dataclasses import replace
 from types import SimpleNamespace
 
@@ -13,7 +14,7 @@ from drake_acrobot.errors import ProblemError
 from drake_acrobot.least_effort import LeastEffort, least_effort, least_effort_program
 from drake_acrobot.params import AcrobotParams, default_params
 from drake_acrobot.stages import StageReport, Start
-from drake_acrobot.strategy import InProcess, Strategy, _guess_of
+from drake_acrobot.strategy import ByLinks, InProcess, Strategy, _guess_of
 from drake_acrobot.swingup import SwingUpProblem, plan_swingup
 
 
@@ -118,7 +119,8 @@ def test_a_failed_plan_states_the_least_effort_limits(monkeypatch, scripted):
     elif scripted == "none":
         line, others = strategy.least_effort_rounds(problem)
         assert [a["starts"] for a in asked] == [line, others] and plan.least_effort is None
-        assert [s.index for s in line] == [0, 1, 2, 3]
+        assert line == [*(Start(j) for j in range(4)),
+                        *(Start(0, a, mode=2, perturbed=False) for a in (2.0, -2.0))]
         assert asked[0]["collocation"] == "auto"  # the strategy's own
         count = len(line) + len(others)
         assert plan.status.endswith("no swing-up was found with any effort limits either "
@@ -182,18 +184,40 @@ def test_the_least_effort_rounds_are_the_line_then_the_first_rounds_other_shapes
     problem = SwingUpProblem(default_params(2), knots=11)
     strategy = Strategy(least_effort_starts=3)
     line, others = strategy.least_effort_rounds(problem)
-    assert line == [Start(0), Start(1), Start(2)]
+    wide = [Start(0, 2.0, mode=2, perturbed=False), Start(0, -2.0, mode=2, perturbed=False)]
+    assert line == [Start(0), Start(1), Start(2), *wide]
     guesses = [_guess_of(s) for s in line + others]
     assert len(set(guesses)) == len(guesses)  # no guess solved twice
     first_round = {_guess_of(s) for s in strategy.starts(problem, 0, strategy.starts_for(
         problem)) if s.pump is None}
-    assert set(guesses) == first_round | {_guess_of(Start(j)) for j in range(3)}
+    assert set(guesses) == first_round | {_guess_of(s) for s in line}
     assert not any(s.free or s.pump is not None for s in others)
     assert replace(strategy, least_effort_families=False).least_effort_rounds(
         problem) == [line]
     assert replace(strategy, least_effort_starts=0).least_effort_rounds(problem) == []
     with pytest.raises(ProblemError, match="least_effort_families"):
         Strategy(least_effort_families=1)
+
+
+def test_the_line_round_has_the_wider_s_turns_by_chain_length():
+    two = SwingUpProblem(default_params(2), knots=11)
+    three = SwingUpProblem(default_params(3), knots=11)
+    strategy = Strategy(least_effort_starts=2)
+    assert strategy.least_effort_s_windings_for(two) == (2.0, -2.0)
+    assert strategy.least_effort_s_windings_for(three) == ()
+    assert strategy.least_effort_rounds(three)[0] == [Start(0), Start(1)]
+    line = strategy.least_effort_rounds(two)[0]
+    assert [(s.winding, s.mode, s.perturbed, s.joint) for s in line[2:]] == [
+        (2.0, 2, False, 1), (-2.0, 2, False, 1)]
+    assert line[2].label == "start 1, elbow +2 S turn"
+    assert replace(strategy, least_effort_s_windings=()).least_effort_rounds(two)[0] == [
+        Start(0), Start(1)]
+    both = replace(strategy, least_effort_s_windings=ByLinks((), (2.5,)))
+    assert both.least_effort_rounds(two)[0] == [Start(0), Start(1)]
+    assert both.least_effort_rounds(three)[0][2] == Start(0, 2.5, mode=2, perturbed=False)
+    for bad in ((0.0,), (math.inf,), ("2",), 2.0, ByLinks((2.0,), (math.nan,))):
+        with pytest.raises(ProblemError, match="least_effort_s_windings"):
+            Strategy(least_effort_s_windings=bad)
 
 
 @pytest.mark.parametrize("line_scale", [0.9, 1.5, None])
