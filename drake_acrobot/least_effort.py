@@ -159,12 +159,12 @@ def least_effort(problem, *, starts: int | Sequence[Start] = 6, seed: int = 0,
     knots, and the factor is that of the finest knots solved (their number in
     ``LeastEffort.samples``). ``collocation``: how the defects are stated
     (``Strategy.collocation``). ``progress`` (optional) receives one line per solver call."""
+    from .strategy import InProcess, run_tasks  # the strategy's module imports the planner's
+
     params = problem.params
     tried = [Start(j) for j in range(starts)] if isinstance(starts, int) else list(starts)
     jobs = [(problem, start, seed, solver, max_iterations, tolerance, collocation)
             for start in tried]
-    from .strategy import InProcess, run_tasks  # the strategy's module imports the planner's
-
     paths = run_tasks(executor or InProcess(), jobs, progress, task=least_effort_path)
     reports = [report for path in paths for report in path]
     best = None
