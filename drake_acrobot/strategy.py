@@ -317,6 +317,15 @@ class Strategy:
             note says so (measured: random acrobots 13 and 20 of docs/benchmarks.md, whose
             best-known optima wind the elbow in an S, miss by 0.08 and 0.07 on 49 knots and
             land within 0.01 on 97). False: the plan keeps the problem's knots, missing.
+        polish_beyond: where none of the ``polish_candidates`` optima's knots meet the
+            tolerance, the next optima whose ranking-mesh knots miss the model by at most
+            ``reject_miss`` get the full mesh too (up to ``polish_candidates`` more, until one's
+            knots meet it), every optimum that missed is densified (not only until one
+            meets it), and the plan is the cheapest that meets it on either grid. False: the
+            first of the polished optima whose densified knots meet it, however dear.
+            Measured (docs/benchmarks.md, stop 55): random acrobot 17 with seed 3, whose three
+            cheapest optima miss by 3.9-61 rad on 49 knots, planned 477.5 (2.37 times its best
+            known) from the second densified, where its fifth missed by 0.095 only.
         mesh_restart: the full mesh (polish and densify) restarts once from a move's knots
             ``RESTART_GAIN`` cheaper than those it kept, where its moves end over the
             tolerance (:attr:`Mesh.restart`: re-solves on moved grids sometimes slide into a
@@ -413,6 +422,7 @@ class Strategy:
     rank_candidates: int | None = None
     polish_candidates: int = 3
     densify: bool = True
+    polish_beyond: bool = True
     mesh_restart: bool = True
     workers: int | None = None
     use_seed: bool = True
@@ -469,7 +479,7 @@ class Strategy:
                 _is_number(v) and math.isfinite(v) and v > 0 for v in self.hop_sigmas):
             raise ProblemError(f"Strategy.hop_sigmas must be finite amplitudes > 0 (rad), "
                                f"got {self.hop_sigmas!r}")
-        for name in ("densify", "mesh_restart", "least_effort_families"):
+        for name in ("densify", "polish_beyond", "mesh_restart", "least_effort_families"):
             if not isinstance(getattr(self, name), bool):
                 raise ProblemError(f"Strategy.{name} must be True or False, "
                                    f"got {getattr(self, name)!r}")

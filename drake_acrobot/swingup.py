@@ -569,35 +569,28 @@ def _answer(report: StageReport, status: str | None = None,
 def _polish(problem, strategy, name, refiner, found, progress):
     """Step 3 of the strategy: the cheapest optima (by their cost after the ranking mesh) get
     the full mesh, up to ``Strategy.polish_candidates`` of them until one's knots meet the
-    tolerance; where none's do, the same on twice the segments (:func:`_densified`). The
-    cheapest that meets it (else the one that came closest) is solved once more on the plant,
-    the next if that fails. If no start completed, the furthest start is reported as failed.
+    tolerance; where none's do, the next that could be a plan too and the same on twice the
+    segments (:func:`_beyond`). The cheapest that meets it (else the one that came closest)
+    is solved once more on the plant, the next if that fails. If no start completed, the
+    furthest start is reported as failed.
     Returns (the problem planned, answer, every report, the optima found, notes)."""
     reports = list(found.reports)
     optima = distinct(found.candidates)
     summary = [_optimum(problem, c) for c in optima]
     mesh, final = strategy.polish_path()[:-1], strategy.polish_path()[-1:]
+
+    def polish(k, c) -> tuple:
+        return _polished(problem, strategy, name, refiner, mesh, k, c, reports, progress)
+
     polished = []  # (misses the tolerance, cost or worst error, order, candidate, reports)
     for k, c in enumerate(optima[: strategy.polish_candidates] if mesh else ()):
-        result = _run(problem, c, mesh, strategy, refiner, name, reports, progress)
-        meets = _meets_tolerance(result[-1])
-        polished.append((not meets, result[-1].cost if meets else _worst(problem, result[-1]),
-                         k, c, result))
-        if meets:
+        polished.append(polish(k, c))
+        if not polished[-1][0]:
             break
     notes = ()
     if polished and all(miss for miss, *_ in polished):
-        tried, dense = _densified(problem, strategy, name, refiner, polished, reports,
-                                  progress)
-        if dense is not None:
-            notes = (f"no optimum's knots came within the tolerance on the problem's "
-                     f"{problem.knots} knots; the plan is on {dense[0].knots}, twice the "
-                     f"segments (Strategy.densify)",)
-            problem, polished = dense[0], [dense[1]]
-        elif tried:
-            notes = (f"no optimum's knots came within the tolerance on the problem's "
-                     f"{problem.knots} knots, nor on {tried} (Strategy.densify): the plan "
-                     f"is on {problem.knots} and misses it",)
+        problem, polished, notes = _beyond(problem, strategy, name, refiner, optima, summary,
+                                           polished, polish, reports, progress)
     rest = [(True, math.inf, k, c, ()) for k, c in enumerate(optima)
             if k not in {entry[2] for entry in polished}]
     for _, _, k, c, meshed in sorted(polished) + rest:
@@ -609,6 +602,51 @@ def _polish(problem, strategy, name, refiner, found, progress):
     if optima:
         return problem, _answer(result[-1]), tuple(reports), tuple(summary), notes
     return problem, _failed(problem, reports), tuple(reports), tuple(summary), ()
+
+
+def _polished(problem, strategy, name, refiner, mesh, k, c, reports, progress) -> tuple:
+    """Optimum ``k`` through the full mesh: its entry (misses the tolerance, cost or worst
+    error, k, c, reports)."""
+    result = _run(problem, c, mesh, strategy, refiner, name, reports, progress)
+    meets = _meets_tolerance(result[-1])
+    return (not meets, result[-1].cost if meets else _worst(problem, result[-1]), k, c, result)
+
+
+def _beyond(problem, strategy, name, refiner, optima, summary, polished, polish, reports,
+            progress):
+    """Where none of the polished optima's knots meet the tolerance: with
+    ``Strategy.polish_beyond``, the next optima whose ranking knots miss by at most
+    ``Strategy.reject_miss`` are polished too (up to ``polish_candidates`` more, until one's
+    meet it) and every miss is densified (:func:`_densified`); the plan is the cheapest that
+    meets it on either grid. Returns (the problem planned, its polished entries, notes)."""
+    if strategy.polish_beyond:
+        bound = math.inf if strategy.reject_miss is None else strategy.reject_miss
+        done = {entry[2] for entry in polished}
+        more = [k for k, _ in enumerate(optima)
+                if k not in done and summary[k]["worst_segment_error"] <= bound]
+        for k in more[: strategy.polish_candidates]:
+            polished.append(polish(k, optima[k]))
+            if not polished[-1][0]:
+                break
+    misses = [entry for entry in polished if entry[0]]
+    tried, dense = _densified(problem, strategy, name, refiner, misses, reports, progress,
+                              every=strategy.polish_beyond)
+    met = [entry for entry in polished if not entry[0]]
+    if dense is not None and (not met or dense[1][1] < min(met)[1]):
+        return dense[0], [dense[1]], (
+            f"no optimum's knots came within the tolerance on the problem's {problem.knots} "
+            f"knots{' at a lesser cost' if met else ''}; the plan is on {dense[0].knots}, "
+            f"twice the segments (Strategy.densify)",)
+    if met:
+        return problem, polished, (
+            f"the {strategy.polish_candidates} cheapest optima's knots missed the tolerance; "
+            f"the plan is the cheapest of the next that meets it (Strategy.polish_beyond)",)
+    if tried:
+        return problem, polished, (
+            f"no optimum's knots came within the tolerance on the problem's {problem.knots} "
+            f"knots, nor on {tried} (Strategy.densify): the plan is on {problem.knots} and "
+            f"misses it",)
+    return problem, polished, ()
 
 
 def _run(problem, candidate, stages, strategy, refiner, name, reports, progress,
@@ -624,21 +662,25 @@ def _run(problem, candidate, stages, strategy, refiner, name, reports, progress,
     return result
 
 
-def _densified(problem, strategy, name, refiner, polished, reports, progress):
+def _densified(problem, strategy, name, refiner, polished, reports, progress,
+               every: bool = False):
     """``Strategy.densify``: the polished optima, cheapest first, resampled onto twice the
-    segments and meshed, until one's knots meet the tolerance. Returns (the knots tried, or
-    None where densify is off or they would exceed ``MAX_KNOTS``; (the problem on those
-    knots, its polished entry), or None where no optimum's knots meet it there either)."""
+    segments and meshed, until one's knots meet the tolerance (``every``: all of them, the
+    cheapest that meets it kept). Returns (the knots tried, or None where densify is off or
+    they would exceed ``MAX_KNOTS``; (the problem on those knots, its polished entry), or
+    None where no optimum's knots meet it there either)."""
     knots = 2 * problem.knots - 1
     path = strategy.densify_path(knots)
-    if not path or knots > MAX_KNOTS:
+    if not path or knots > MAX_KNOTS or not polished:
         return None, None
-    dense = replace(problem, knots=knots)
-    for _, _, k, c, _ in polished:  # in the optima's order: cheapest first
+    dense, met = replace(problem, knots=knots), []
+    for _, _, k, c, _ in sorted(polished, key=lambda entry: entry[2]):  # cheapest first
         result = _run(dense, c, path, strategy, refiner, name, reports, progress)
         if result[-1].stage == "mesh" and _meets_tolerance(result[-1]):
-            return knots, (dense, (False, result[-1].cost, k, c, result))
-    return knots, None
+            met.append((False, result[-1].cost, k, c, result))
+            if not every:
+                break
+    return knots, (dense, min(met)) if met else None
 
 
 def _meets_tolerance(mesh: StageReport) -> bool:

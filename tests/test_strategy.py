@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 import drake_acrobot.strategy as strategy_module
+import drake_acrobot.swingup as su
 from drake_acrobot import AcrobotParams, ProblemError, default_params
 from drake_acrobot.stages import Final, Hop, Mesh, Refine, Seed, StageReport, Start, Warp
 from drake_acrobot.strategy import (
@@ -1059,3 +1060,74 @@ def test_a_chain_whose_inputs_outweigh_its_states_is_solved_with_them_scaled(
     said = strategy.describe(SwingUpProblem(light, knots=49, duration=2.0))
     assert (f"the inputs scaled by {factor:.3g} on the NumPy transcription" in said) == scale_inputs
     assert "scaled" not in strategy.describe(SwingUpProblem(default_params(2), knots=49))
+
+
+def _scripted_mesh_by(monkeypatch, meets):
+    """The mesh scripted: its knots (cost x[0, 0]) meet the tolerance iff
+    ``meets(knots, cost)``."""
+    def mesh(problem, samples, stage, strategy, label):
+        knots, cost = len(samples[0]), float(samples[1][0, 0])
+        ok = meets(knots, cost)
+        status = "kept the knots" + ("" if ok else " (over the tolerance 0.01)")
+        return [StageReport("mesh", label, knots, "ipopt", "numpy", True, status, cost, 0.0,
+                            None, 0, samples, within_tolerance=ok)]
+    monkeypatch.setattr(strategy_module, "_mesh", mesh)
+
+
+BEYOND = dict(DENSE, seed_starts=4, polish_candidates=1)
+
+
+def _dear_when_dense(label, stage, knots, limited):
+    """Four optima, 50 + the start's number (1-4) on the problem's 41 knots; on 81 start 1's
+    costs 501, the others' 80 + it."""
+    number = int(label.split()[1].rstrip(","))
+    return (501.0 if number == 1 else 80.0 + number) if knots == 81 else 50.0 + number
+
+
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")  # scripted knots: no trajectory
+@pytest.mark.parametrize("beyond", [True, False])
+def test_a_dear_densified_plan_loses_to_the_next_optimum_that_meets(monkeypatch, beyond):
+    # the cheapest optimum (51) misses on 41 knots and meets on 81 at 501; the next (52)
+    # meets on 41: the plan is the cheaper of the two, not the first found
+    Script(monkeypatch, _dear_when_dense)
+    _scripted_mesh_by(monkeypatch, lambda knots, cost: knots == 81 or cost == 52.0)
+    plan = plan_swingup(PROBLEM, solver="snopt",
+                        strategy=Strategy(**BEYOND, polish_beyond=beyond))
+    assert [o["cost"] for o in plan.optima] == [51.0, 52.0, 53.0, 54.0]
+    assert plan.success
+    if beyond:
+        assert plan.cost == 52.0 and plan.knots == 41
+        assert any("Strategy.polish_beyond" in n for n in plan.notes)
+    else:  # the old rule: the first polished optimum densified, however dear
+        assert plan.cost == 501.0 and plan.knots == 81
+        assert any("on 81, twice the segments" in n for n in plan.notes)
+
+
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")  # scripted knots: no trajectory
+@pytest.mark.parametrize("beyond", [True, False])
+def test_every_miss_is_densified_and_the_cheapest_kept(monkeypatch, beyond):
+    # nothing meets on 41 knots; on 81 start 1's optimum costs 501, start 2's 82: with
+    # polish_beyond start 2 is polished too (polish_candidates more: one), both densified
+    script = Script(monkeypatch, _dear_when_dense)
+    _scripted_mesh_by(monkeypatch, lambda knots, cost: knots == 81)
+    plan = plan_swingup(PROBLEM, solver="snopt",
+                        strategy=Strategy(**BEYOND, polish_beyond=beyond))
+    dense = sorted({c[0].split(",")[0] for c in script.calls if c[2] == 81})
+    assert plan.success and plan.knots == 81
+    assert (plan.cost, dense) == ((82.0, ["start 1", "start 2"]) if beyond
+                                  else (501.0, ["start 1"]))
+
+
+def test_polish_beyond_skips_optima_whose_knots_are_no_trajectory(monkeypatch):
+    # the next optimum (52) misses the model by 5 rad on its ranking knots (over reject_miss):
+    # it is not polished; the one after it (53, 0.5 rad) is, and meets the tolerance
+    Script(monkeypatch, _dear_when_dense)
+    _scripted_mesh_by(monkeypatch, lambda knots, cost: cost == 53.0)
+    monkeypatch.setattr(su, "knot_integration_errors", lambda params, t, x, u: np.full(
+        len(t) - 1, 5.0 if x[0, 0] == 52.0 else 0.5))
+    plan = plan_swingup(PROBLEM, solver="snopt",
+                        strategy=Strategy(**dict(BEYOND, reject_miss=1.0)))
+    assert plan.success and plan.cost == 53.0 and plan.knots == 41
+    assert [o["worst_segment_error"] for o in plan.optima] == [0.5, 5.0, 0.5, 0.5]
+    with pytest.raises(ProblemError, match="polish_beyond"):
+        Strategy(polish_beyond="yes")
