@@ -617,8 +617,9 @@ def _beyond(problem, strategy, name, refiner, optima, summary, polished, polish,
     """Where none of the polished optima's knots meet the tolerance: with
     ``Strategy.polish_beyond``, the next optima whose ranking knots miss by at most
     ``Strategy.reject_miss`` are polished too (up to ``polish_candidates`` more, until one's
-    meet it) and every miss is densified (:func:`_densified`); the plan is the cheapest that
-    meets it on either grid. Returns (the problem planned, its polished entries, notes)."""
+    meet it), then the misses are densified cheapest first (:func:`_densified`) while their
+    ranking cost is below the cheapest plan that met it; the plan is the cheapest that meets
+    it on either grid. Returns (the problem planned, its polished entries, notes)."""
     if strategy.polish_beyond:
         bound = math.inf if strategy.reject_miss is None else strategy.reject_miss
         done = {entry[2] for entry in polished}
@@ -628,11 +629,12 @@ def _beyond(problem, strategy, name, refiner, optima, summary, polished, polish,
             polished.append(polish(k, optima[k]))
             if not polished[-1][0]:
                 break
-    misses = [entry for entry in polished if entry[0]]
-    tried, dense = _densified(problem, strategy, name, refiner, misses, reports, progress,
-                              every=strategy.polish_beyond)
     met = [entry for entry in polished if not entry[0]]
-    if dense is not None and (not met or dense[1][1] < min(met)[1]):
+    tried, dense = _densified(problem, strategy, name, refiner,
+                              [entry for entry in polished if entry[0]], reports, progress,
+                              below=min(met)[1] if met else math.inf,
+                              every=strategy.polish_beyond)
+    if dense is not None:
         return dense[0], [dense[1]], (
             f"no optimum's knots came within the tolerance on the problem's {problem.knots} "
             f"knots{' at a lesser cost' if met else ''}; the plan is on {dense[0].knots}, "
@@ -663,23 +665,27 @@ def _run(problem, candidate, stages, strategy, refiner, name, reports, progress,
 
 
 def _densified(problem, strategy, name, refiner, polished, reports, progress,
-               every: bool = False):
+               below: float = math.inf, every: bool = False):
     """``Strategy.densify``: the polished optima, cheapest first, resampled onto twice the
-    segments and meshed, until one's knots meet the tolerance (``every``: all of them, the
-    cheapest that meets it kept). Returns (the knots tried, or None where densify is off or
-    they would exceed ``MAX_KNOTS``; (the problem on those knots, its polished entry), or
-    None where no optimum's knots meet it there either)."""
+    segments and meshed, until one's knots meet the tolerance; with ``every``, on while the
+    next's cost (after the ranking mesh) is below both ``below`` and the cheapest that met
+    it, which is kept. Returns (the knots tried, or None where densify is off or they would
+    exceed ``MAX_KNOTS``; (the problem on those knots, its polished entry), or None where no
+    optimum's knots meet it there below ``below``)."""
     knots = 2 * problem.knots - 1
     path = strategy.densify_path(knots)
     if not path or knots > MAX_KNOTS or not polished:
         return None, None
     dense, met = replace(problem, knots=knots), []
     for _, _, k, c, _ in sorted(polished, key=lambda entry: entry[2]):  # cheapest first
+        if c.cost >= min([below] + [entry[1] for entry in met]):
+            break  # dearer already, before its knots are resolved
         result = _run(dense, c, path, strategy, refiner, name, reports, progress)
         if result[-1].stage == "mesh" and _meets_tolerance(result[-1]):
             met.append((False, result[-1].cost, k, c, result))
             if not every:
                 break
+    met = [entry for entry in met if entry[1] < below]
     return knots, (dense, min(met)) if met else None
 
 

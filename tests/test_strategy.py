@@ -1131,3 +1131,18 @@ def test_polish_beyond_skips_optima_whose_knots_are_no_trajectory(monkeypatch):
     assert [o["worst_segment_error"] for o in plan.optima] == [0.5, 5.0, 0.5, 0.5]
     with pytest.raises(ProblemError, match="polish_beyond"):
         Strategy(polish_beyond="yes")
+
+
+def test_densify_stops_at_optima_dearer_than_the_cheapest_plan(monkeypatch):
+    # nothing meets on 41 knots; densified, start 1's optimum costs 501 and start 2's 52.5:
+    # starts 3 and 4 (53, 54 after the ranking mesh) cannot be cheaper, so are not densified
+    script = Script(monkeypatch, lambda label, stage, knots, limited: (
+        {1: 501.0, 2: 52.5}.get(int(label.split()[1].rstrip(",")), 90.0) if knots == 81
+        else 50.0 + int(label.split()[1].rstrip(","))))
+    _scripted_mesh_by(monkeypatch, lambda knots, cost: knots == 81)
+    plan = plan_swingup(PROBLEM, solver="snopt",
+                        strategy=Strategy(**dict(BEYOND, polish_candidates=2)))
+    dense = sorted({c[0].split(",")[0] for c in script.calls if c[2] == 81})
+    polished = sorted({c[0].split(",")[0] for c in script.calls if c[1] == "final"})
+    assert plan.success and plan.knots == 81 and plan.cost == 52.5
+    assert dense == ["start 1", "start 2"] and polished == ["start 2"]
