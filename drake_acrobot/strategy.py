@@ -193,6 +193,10 @@ class Strategy:
             line, unperturbed, plus ``2 pi a sin(2 pi t/T)`` on the first elbow (``a``
             revolutions one way, then back through hanging the other way), with the duration
             continuation of every other pair alike; None: :meth:`s_windings_for`.
+        line_windings: after every other start of the first round, one more per entry ``a``:
+            the straight line, unperturbed, plus ``a`` revolutions of the first elbow out and
+            back (``2 pi a sin(pi t/T)``), with the duration continuation (a free duration's
+            at its longest); None: :meth:`line_windings_for`.
         shoulder_starts: after those, this many starts turning the shoulder a revolution
             further out and back (:meth:`shoulder_start`), the first elbow against it so that the
             links beyond the first keep their line (``Start.counter``: the first link alone
@@ -318,14 +322,16 @@ class Strategy:
             best-known optima wind the elbow in an S, miss by 0.08 and 0.07 on 49 knots and
             land within 0.01 on 97). False: the plan keeps the problem's knots, missing.
         polish_beyond: where none of the ``polish_candidates`` optima's knots meet the
-            tolerance, the next optima whose ranking-mesh knots miss the model by at most
-            ``reject_miss`` get the full mesh too (up to ``polish_candidates`` more, until one's
-            knots meet it), every optimum that missed is densified (not only until one
-            meets it), and the plan is the cheapest that meets it on either grid. False: the
-            first of the polished optima whose densified knots meet it, however dear.
-            Measured (docs/benchmarks.md, stop 55): random acrobot 17 with seed 3, whose three
-            cheapest optima miss by 3.9-61 rad on 49 knots, planned 477.5 (2.37 times its best
-            known) from the second densified, where its fifth missed by 0.095 only.
+            tolerance, densified, while the cheapest plan met costs more than
+            ``swingup.DENSE_TRUST`` times its optimum's cost after the ranking mesh (the
+            ranking misjudged it; or none met), the next polished optimum ranked cheaper than
+            it is densified too, and then the next optima whose ranking-mesh knots miss the
+            model by at most ``reject_miss`` are polished (up to ``polish_candidates`` more),
+            densified where they miss; the plan is the cheapest that meets it on either grid.
+            False: the first of the polished optima whose densified knots meet it, however
+            dear. Measured (docs/benchmarks.md, stop 55): random acrobot 17 with seed 3,
+            whose three cheapest optima miss by 3.9-61 rad on 49 knots, planned 477.5 (2.37
+            times its best known) from the second densified, where its fifth missed by 0.095.
         mesh_restart: the full mesh (polish and densify) restarts once from a move's knots
             ``RESTART_GAIN`` cheaper than those it kept, where its moves end over the
             tolerance (:attr:`Mesh.restart`: re-solves on moved grids sometimes slide into a
@@ -387,6 +393,7 @@ class Strategy:
     windings: tuple[int, ...] = (0, 1)
     elbow_windings: tuple[int, ...] = (1, -1)
     s_windings: tuple[float, ...] | None = None
+    line_windings: tuple[float, ...] | ByLinks | None = None
     shoulder_starts: int | ByLinks | None = None
     late_shoulders: tuple[float, ...] | ByLinks | None = None
     late_elbows: tuple[tuple[float, float], ...] | ByLinks | None = None
@@ -517,6 +524,12 @@ class Strategy:
                                f"revolutions, got {self.s_windings!r}")
         if not all(given is None or (isinstance(given, tuple)
                                      and all(_is_revolutions(a) for a in given))
+                   for given in _members(self.line_windings)):
+            raise ProblemError(f"Strategy.line_windings must be None or a tuple of finite "
+                               f"nonzero revolutions (a ByLinks: each), "
+                               f"got {self.line_windings!r}")
+        if not all(given is None or (isinstance(given, tuple)
+                                     and all(_is_revolutions(a) for a in given))
                    for given in _members(self.least_effort_s_windings)):
             raise ProblemError(f"Strategy.least_effort_s_windings must be None or a tuple of "
                                f"finite nonzero revolutions (a ByLinks: each), "
@@ -548,6 +561,13 @@ class Strategy:
         (its sine mode-2 weight -10.1), which no out-and-back winding perturbed at random
         reaches."""
         return _by_links(self.s_windings, problem, (1.5, -1.5), ())
+
+    def line_windings_for(self, problem) -> tuple[float, ...]:
+        """``line_windings``, or by default (1,) for 2 links and none for more. Measured
+        (docs/benchmarks.md, stop 55): the note's 2-link chain at 6 s reached its best known
+        (26.962) only from a perturbed start's draw (seeds 1 and 3: 33.06 and 35.51); that
+        start unperturbed reaches it alone, at 4 s and free 2-6 s too."""
+        return _by_links(self.line_windings, problem, (1.0,), ())
 
     def shoulder_starts_for(self, problem) -> int:
         """``shoulder_starts``, or by default 3 for 2 links and none for more. Measured
@@ -594,9 +614,9 @@ class Strategy:
         straight-line ones (the line and its perturbations) and the line with each
         :meth:`least_effort_s_windings_for` S turn, then, with ``least_effort_families``,
         the first round's others whose guess differs (:meth:`starts` without the pumping
-        rollouts, each at a fixed duration: ``free`` dropped, so the label says what is
-        solved), for where the first round found no swing-up within the limits; no rounds
-        without ``least_effort_starts``."""
+        rollouts and the :attr:`line_windings`, each at a fixed duration: ``free`` dropped, so
+        the label says what is solved), for where the first round found no swing-up within
+        the limits; no rounds without ``least_effort_starts``."""
         line = [Start(j) for j in range(self.least_effort_starts)]
         if not line:
             return []
@@ -691,8 +711,10 @@ class Strategy:
         :meth:`s_windings_for` entry, plus :meth:`shoulder_starts_for`, plus one per
         :meth:`late_shoulders_for` and :meth:`late_elbows_for` entry, plus two per
         ``elbow_windings`` entry for every elbow beyond the first, plus with
-        ``pumping_starts`` two per pumping law (:meth:`starts`)."""
-        return self._perturbed_starts(problem) + len(self.pumping_laws(problem))
+        ``pumping_starts`` two per pumping law, plus one per :meth:`line_windings_for` entry
+        (:meth:`starts`)."""
+        return (self._perturbed_starts(problem) + len(self.pumping_laws(problem))
+                + len(self.line_windings_for(problem)))
 
     def _perturbed_starts(self, problem) -> int:
         further = max(0, problem.params.n_links - 2)
@@ -835,7 +857,8 @@ class Strategy:
         (:meth:`shoulder_start`), then the ``late_shoulders``, then the ``late_elbows``
         (:meth:`late_elbow_start`), then, with more links, each
         further elbow's ``elbow_windings`` starts (fixed, then with the duration
-        continuation), then the first elbow's again (the retry rounds).
+        continuation), then the pumping starts, then the ``line_windings`` (unperturbed,
+        :meth:`line_start`), then the first elbow's again (the retry rounds).
         Every other pair of the first elbow's starts has the duration continuation; for a
         free duration, durations spread over its interval instead (the longest first:
         minimum effort usually wants it)."""
@@ -850,9 +873,15 @@ class Strategy:
         late_elbows = range(late.stop, late.stop + len(elbow_pairs))
         further_elbows = range(late_elbows.stop, self._perturbed_starts(problem))
         per_elbow = 2 * len(self.elbow_windings)
-        pumping_range = range(self._perturbed_starts(problem), self.starts_for(problem))
+        pumping_range = range(self._perturbed_starts(problem),
+                              self._perturbed_starts(problem) + len(self.pumping_laws(problem)))
         pumping = self.pumping_starts_at(problem, pumping_range.start) if pumping_range else []
+        line_windings = self.line_windings_for(problem)
+        lines = range(pumping_range.stop, pumping_range.stop + len(line_windings))
         for j in range(first, first + count):
+            if j in lines:
+                out.append(self.line_start(problem, j, line_windings[j - lines.start]))
+                continue
             if j in pumping_range:
                 out.append(pumping[j - pumping_range.start])
                 continue
@@ -879,6 +908,13 @@ class Strategy:
             shaped = {"mode": 2, "perturbed": False} if j in s_range else {}
             out.append(Start(j, winding, duration, free=free, joint=joint, **shaped))
         return out
+
+    def line_start(self, problem, index: int, revolutions: float) -> Start:
+        """The :attr:`line_windings` start ``revolutions``, numbered ``index``: the straight
+        line, unperturbed, plus the first elbow ``revolutions`` out and back, with the duration
+        continuation (a free duration: at its longest)."""
+        duration, free = self._timing(problem, pair=0 if problem.duration is None else 1)
+        return Start(index, revolutions, duration, free=free, perturbed=False)
 
     def shoulder_start(self, problem, index: int, k: int, onset: float = 0.0) -> Start:
         """Shoulder start ``k`` (0-based) of the :attr:`shoulder_starts`, numbered ``index``:
@@ -1062,8 +1098,8 @@ limit alone the 6 s plan ends 7.4 % above its best known, from 3x alone two rand
 lose their best plans (one its only one); both plan the 4 s and 6 s within 1 % in 1.1-1.8
 times the iterations. At 4 links both cost 1.9 times the iterations for 1.7 % less effort."""
 
-QUICK = Strategy(seed_starts=6, s_windings=(), shoulder_starts=0, late_shoulders=(),
-                 late_elbows=(), continuations=QUICK_CONTINUATIONS,
+QUICK = Strategy(seed_starts=6, s_windings=(), line_windings=(), shoulder_starts=0,
+                 late_shoulders=(), late_elbows=(), continuations=QUICK_CONTINUATIONS,
                  local_rounds=ByLinks(two=2, more=0), rank_candidates=2, polish_candidates=1,
                  pumping_starts=False, retry_rounds=1)
 """Fewer starts, fewer effort-limit continuations (``QUICK_CONTINUATIONS``), local search at 2

@@ -614,27 +614,36 @@ def _polished(problem, strategy, name, refiner, mesh, k, c, reports, progress) -
 
 def _beyond(problem, strategy, name, refiner, optima, summary, polished, polish, reports,
             progress):
-    """Where none of the polished optima's knots meet the tolerance: with
-    ``Strategy.polish_beyond``, the next optima whose ranking knots miss by at most
-    ``Strategy.reject_miss`` are polished too (up to ``polish_candidates`` more, until one's
-    meet it), then the misses are densified cheapest first (:func:`_densified`) while their
-    ranking cost is below the cheapest plan that met it; the plan is the cheapest that meets
-    it on either grid. Returns (the problem planned, its polished entries, notes)."""
-    if strategy.polish_beyond:
+    """Where none of the polished optima's knots meet the tolerance: they are densified
+    (:func:`_densified`); with ``Strategy.polish_beyond``, while the cheapest plan met costs
+    more than ``DENSE_TRUST`` times its cost after the ranking mesh (or none met), the next
+    optima ranked cheaper than it whose ranking knots miss by at most
+    ``Strategy.reject_miss`` are polished too (up to ``polish_candidates`` more), and
+    densified where they miss. The plan is the cheapest that meets it on either grid.
+    Returns (the problem planned, its polished entries, notes)."""
+    every = strategy.polish_beyond
+    tried, dense = _densified(problem, strategy, name, refiner, polished, reports, progress,
+                              every=every)
+    met = []  # the polished beyond that meet the tolerance on the problem's knots
+    if every:
         bound = math.inf if strategy.reject_miss is None else strategy.reject_miss
         done = {entry[2] for entry in polished}
         more = [k for k, _ in enumerate(optima)
                 if k not in done and summary[k]["worst_segment_error"] <= bound]
         for k in more[: strategy.polish_candidates]:
-            polished.append(polish(k, optima[k]))
-            if not polished[-1][0]:
+            best = min([entry for entry in met] + ([dense[1]] if dense else []), default=None)
+            if best is not None and (_trusted(best) or optima[k].cost >= best[1]):
                 break
-    met = [entry for entry in polished if not entry[0]]
-    tried, dense = _densified(problem, strategy, name, refiner,
-                              [entry for entry in polished if entry[0]], reports, progress,
-                              below=min(met)[1] if met else math.inf,
-                              every=strategy.polish_beyond)
-    if dense is not None:
+            entry = polish(k, optima[k])
+            polished.append(entry)
+            if not entry[0]:
+                met.append(entry)
+                continue
+            _, more_dense = _densified(problem, strategy, name, refiner, [entry], reports,
+                                       progress, every=True)
+            if more_dense is not None and (dense is None or more_dense[1] < dense[1]):
+                dense = more_dense
+    if dense is not None and (not met or dense[1][1] < min(met)[1]):
         return dense[0], [dense[1]], (
             f"no optimum's knots came within the tolerance on the problem's {problem.knots} "
             f"knots{' at a lesser cost' if met else ''}; the plan is on {dense[0].knots}, "
@@ -651,6 +660,12 @@ def _beyond(problem, strategy, name, refiner, optima, summary, polished, polish,
     return problem, polished, ()
 
 
+def _trusted(entry) -> bool:
+    """Whether a polished entry's cost is within ``DENSE_TRUST`` of its optimum's cost after
+    the ranking mesh (what the ranking said of it held)."""
+    return entry[1] <= DENSE_TRUST * entry[3].cost
+
+
 def _run(problem, candidate, stages, strategy, refiner, name, reports, progress,
          samples=None):
     """``run_path`` of ``stages`` from a candidate's knots (or ``samples``), its reports added
@@ -664,28 +679,33 @@ def _run(problem, candidate, stages, strategy, refiner, name, reports, progress,
     return result
 
 
+DENSE_TRUST = 1.5
+"""A plan whose knots meet the tolerance only on twice the segments, at most this many times
+its optimum's cost after the ranking mesh, kept what the ranking said of it: optima ranked
+dearer are not densified too (``Strategy.polish_beyond``). Measured (docs/benchmarks.md, stop
+55): random acrobot 17 with seed 3, whose optima ranked at 113.3 and 132.0 mesh to 476.7 and
+405.6 on 97 knots (4.2 and 3.1 times), the one ranked at 202.6 to 204.8."""
+
+
 def _densified(problem, strategy, name, refiner, polished, reports, progress,
-               below: float = math.inf, every: bool = False):
+               every: bool = False):
     """``Strategy.densify``: the polished optima, cheapest first, resampled onto twice the
     segments and meshed, until one's knots meet the tolerance; with ``every``, on while the
-    next's cost (after the ranking mesh) is below both ``below`` and the cheapest that met
-    it, which is kept. Returns (the knots tried, or None where densify is off or they would
-    exceed ``MAX_KNOTS``; (the problem on those knots, its polished entry), or None where no
-    optimum's knots meet it there below ``below``)."""
+    cheapest that met it is not :func:`_trusted` and the next is ranked cheaper than it.
+    Returns (the knots tried, or None where densify is off or they would exceed
+    ``MAX_KNOTS``; (the problem on those knots, the cheapest entry that met it), or None where
+    no optimum's knots meet it there either)."""
     knots = 2 * problem.knots - 1
     path = strategy.densify_path(knots)
     if not path or knots > MAX_KNOTS or not polished:
         return None, None
     dense, met = replace(problem, knots=knots), []
     for _, _, k, c, _ in sorted(polished, key=lambda entry: entry[2]):  # cheapest first
-        if c.cost >= min([below] + [entry[1] for entry in met]):
-            break  # dearer already, before its knots are resolved
+        if met and (not every or _trusted(min(met)) or c.cost >= min(met)[1]):
+            break
         result = _run(dense, c, path, strategy, refiner, name, reports, progress)
         if result[-1].stage == "mesh" and _meets_tolerance(result[-1]):
             met.append((False, result[-1].cost, k, c, result))
-            if not every:
-                break
-    met = [entry for entry in met if entry[1] < below]
     return knots, (dense, min(met)) if met else None
 
 

@@ -182,8 +182,9 @@ def test_a_failed_re_solve_from_the_least_effort_limits_says_so(monkeypatch):
 
 def test_the_least_effort_rounds_are_the_line_then_the_first_rounds_other_shapes():
     problem = SwingUpProblem(default_params(2), knots=11)
-    strategy = Strategy(least_effort_starts=3)
+    strategy = Strategy(least_effort_starts=3, line_windings=())
     line, others = strategy.least_effort_rounds(problem)
+    assert Strategy(least_effort_starts=3).least_effort_rounds(problem) == [line, others]
     wide = [Start(0, 2.0, mode=2, perturbed=False), Start(0, -2.0, mode=2, perturbed=False)]
     assert line == [Start(0), Start(1), Start(2), *wide]
     guesses = [_guess_of(s) for s in line + others]

@@ -31,7 +31,8 @@ from drake_acrobot.transcription import input_scale
 
 PROBLEM = SwingUpProblem(default_params(2), knots=41, duration=4.0)
 SCRIPTED = dict(mesh_tolerance=None, workers=1, windings=(0,),  # the flow alone, plain labels
-                s_windings=(), shoulder_starts=0, late_shoulders=(), late_elbows=(),
+                s_windings=(), line_windings=(), shoulder_starts=0, late_shoulders=(),
+                late_elbows=(),
                 duration_continuation=None, continuations=((None, 1.0),),
                 pumping_starts=False, least_effort_starts=0)  # its solves are not scripted
 
@@ -469,6 +470,7 @@ def _scripted_mesh(monkeypatch, meets):
 
 
 DENSE = dict(seed_starts=2, local_rounds=0, workers=1, windings=(0,), s_windings=(),
+             line_windings=(),
              shoulder_starts=0, late_shoulders=(), late_elbows=(), duration_continuation=None,
              continuations=((None, 1.0),),
              reject_miss=None)  # the scripted knots are no trajectory of the model
@@ -581,7 +583,7 @@ def test_quick_is_a_smaller_strategy():
             problem, 0, strategy.starts_for(problem))))
 
     three = SwingUpProblem(default_params(3), knots=41)
-    assert paths(QUICK, PROBLEM) == 12 and paths(Strategy(), PROBLEM) == 42
+    assert paths(QUICK, PROBLEM) == 12 and paths(Strategy(), PROBLEM) == 45
     assert QUICK.continuations_for(PROBLEM) == ((None, 1.0), (3.0, 1.0))
     assert paths(QUICK, three) < paths(Strategy(), three)
     assert QUICK.continuations_for(three) == ((None, 1.0),)  # longer chains: from no limit
@@ -756,11 +758,12 @@ def test_longer_chains_wind_every_further_elbow_both_ways():
     # for more, 16 pumping starts too (4 sign patterns x 2 blends x 2 windings)
     # plus, for 2 links, the two S-shaped ones (Strategy.s_windings_for) and the three
     # shoulder starts (Strategy.shoulder_starts_for) and the two late ones
-    # (Strategy.late_shoulders_for) and the late elbow one (Strategy.late_elbows_for)
-    assert strategy.starts_for(PROBLEM) == 14 and strategy.starts_for(three) == 15 + 16
+    # (Strategy.late_shoulders_for) and the late elbow one (Strategy.late_elbows_for) and
+    # the unperturbed winding (Strategy.line_windings_for)
+    assert strategy.starts_for(PROBLEM) == 15 and strategy.starts_for(three) == 15 + 16
     assert strategy.starts_for(SwingUpProblem(default_params(4), knots=41)) == 18 + 16
     assert Strategy(seed_starts=3, pumping_starts=False).starts_for(three) == 8
-    assert Strategy(pumping_starts=True).starts_for(PROBLEM) == 14 + 8
+    assert Strategy(pumping_starts=True).starts_for(PROBLEM) == 15 + 8
     # more links also rank more, retime one optimum from each of three starts
     assert [(s.rank_candidates_for(p), s.local_optima_for(p), s.follows_lineages(p))
             for s in (strategy, Strategy(rank_candidates=5, local_optima=1,
@@ -794,7 +797,8 @@ def test_longer_chains_wind_every_further_elbow_both_ways():
 
 
 def test_s_windings_wind_the_elbow_one_way_then_the_other_from_the_straight_line():
-    starts = Strategy(shoulder_starts=0, late_shoulders=(), late_elbows=()).starts(PROBLEM, 0, 10)
+    starts = Strategy(shoulder_starts=0, late_shoulders=(), late_elbows=(),
+                      line_windings=()).starts(PROBLEM, 0, 10)
     s_starts = [s for s in starts if s.mode == 2]
     assert [(s.index, s.winding, s.perturbed, s.free) for s in s_starts] == [
         (6, 1.5, False, True), (7, -1.5, False, True)]  # pair 3: the duration continuation
@@ -813,7 +817,7 @@ def test_s_windings_wind_the_elbow_one_way_then_the_other_from_the_straight_line
 
 def test_shoulder_starts_turn_the_first_link_alone_round_the_others_keep_their_line():
     strategy = Strategy(shoulder_starts=3, late_shoulders=(), late_elbows=(),
-                        pumping_starts=False)
+                        pumping_starts=False, line_windings=())
     starts = strategy.starts(PROBLEM, 0, strategy.starts_for(PROBLEM))
     assert strategy.starts_for(PROBLEM) == 8 + 3 and len(starts) == 11
     shoulders = [s for s in starts if s.counter]
@@ -883,7 +887,7 @@ def test_late_shoulder_starts_swing_first_and_turn_the_first_link_round_after():
     three = SwingUpProblem(default_params(3), knots=41)
     assert Strategy().late_shoulders_for(three) == () and Strategy().starts_for(three) == 31
     assert Strategy(late_shoulders=ByLinks((), (0.5,))).starts_for(three) == 32
-    assert Strategy(late_shoulders=()).starts_for(PROBLEM) == 12
+    assert Strategy(late_shoulders=()).starts_for(PROBLEM) == 13
     assert QUICK.late_shoulders_for(PROBLEM) == ()
 
 
@@ -912,7 +916,7 @@ def test_late_elbow_start_swings_first_and_turns_the_elbow_round_after():
     assert Strategy().late_elbows_for(three) == ((0.5, 1.5),)
     assert Strategy().late_elbows_for(four) == ()  # measured dearer there (stop 51)
     assert Strategy(late_elbows=ByLinks(None, ((0.4, 2),))).late_elbows_for(four) == ((0.4, 2),)
-    assert Strategy(late_elbows=()).starts_for(PROBLEM) == 13
+    assert Strategy(late_elbows=()).starts_for(PROBLEM) == 14
     assert Strategy(late_elbows=ByLinks((), ((0.3, 1), (0.6, -1)))).starts_for(three) == 32
     # with more links, the last elbow 1.5 revolutions, the others on the straight line; the
     # time budget's re-winding of every elbow in turn leaves it as it is
@@ -1106,8 +1110,9 @@ def test_a_dear_densified_plan_loses_to_the_next_optimum_that_meets(monkeypatch,
 @pytest.mark.filterwarnings("ignore::RuntimeWarning")  # scripted knots: no trajectory
 @pytest.mark.parametrize("beyond", [True, False])
 def test_every_miss_is_densified_and_the_cheapest_kept(monkeypatch, beyond):
-    # nothing meets on 41 knots; on 81 start 1's optimum costs 501, start 2's 82: with
-    # polish_beyond start 2 is polished too (polish_candidates more: one), both densified
+    # nothing meets on 41 knots; on 81 start 1's optimum costs 501, 9.8 times its ranked 51
+    # (not what the ranking said, DENSE_TRUST): with polish_beyond start 2 is polished too
+    # (polish_candidates more: one) and densified, 82
     script = Script(monkeypatch, _dear_when_dense)
     _scripted_mesh_by(monkeypatch, lambda knots, cost: knots == 81)
     plan = plan_swingup(PROBLEM, solver="snopt",
@@ -1146,3 +1151,45 @@ def test_densify_stops_at_optima_dearer_than_the_cheapest_plan(monkeypatch):
     polished = sorted({c[0].split(",")[0] for c in script.calls if c[1] == "final"})
     assert plan.success and plan.knots == 81 and plan.cost == 52.5
     assert dense == ["start 1", "start 2"] and polished == ["start 2"]
+
+
+def test_line_windings_turn_the_elbow_out_and_back_from_the_straight_line_unperturbed():
+    strategy = Strategy()
+    starts = strategy.starts(PROBLEM, 0, strategy.starts_for(PROBLEM))
+    last = starts[-1]  # after every other start of the first round
+    assert (last.index, last.winding, last.mode, last.perturbed, last.free, last.joint) == (
+        14, 1.0, 1, False, True, 1)  # a fixed duration: with the duration continuation
+    assert "elbow +1 turn, unperturbed" in last.label
+    line = initial_guess(PROBLEM, Start(0), 21)
+    guess = initial_guess(PROBLEM, last, 21)
+    T = PROBLEM.nominal_duration
+    for t, turn in ((0.0, 0.0), (T / 2, 1.0), (T, 0.0)):
+        x, x_line = guess.value(t).ravel(), line.value(t).ravel()
+        assert np.isclose(x[1] - x_line[1], 2 * np.pi * turn, atol=1e-9)
+        assert np.isclose(x[0], x_line[0])
+    free = SwingUpProblem(default_params(2), duration=None, min_duration=2.0, max_duration=6.0)
+    last = strategy.starts(free, 0, strategy.starts_for(free))[-1]
+    assert (last.duration, last.free, last.perturbed) == (6.0, False, False)  # the longest
+    # none with more links (unmeasured there), set per chain length; retry starts after it
+    three = SwingUpProblem(default_params(3), knots=41)
+    assert strategy.line_windings_for(three) == () and QUICK.line_windings_for(PROBLEM) == ()
+    assert Strategy(line_windings=ByLinks((), (1.0, -1.0))).starts_for(three) == 33
+    assert Strategy(line_windings=()).starts_for(PROBLEM) == 14
+    retry = strategy.starts(PROBLEM, strategy.retry_first(PROBLEM, 0), 2)
+    assert [s.index for s in retry] == [15, 16] and all(s.perturbed for s in retry)
+    for bad in ((0.0,), (float("inf"),), 1.0, ByLinks((1.0,), ("x",))):
+        with pytest.raises(ProblemError, match="line_windings"):
+            Strategy(line_windings=bad)
+
+
+def test_a_densified_plan_near_its_ranked_cost_ends_the_polish(monkeypatch):
+    # start 1's optimum (51) meets only on 81 knots, at 60 (within DENSE_TRUST of 51): no
+    # other optimum is polished or densified
+    script = Script(monkeypatch, lambda label, stage, knots, limited: (
+        60.0 if knots == 81 else 50.0 + int(label.split()[1].rstrip(","))))
+    _scripted_mesh_by(monkeypatch, lambda knots, cost: knots == 81)
+    plan = plan_swingup(PROBLEM, solver="snopt", strategy=Strategy(**BEYOND))
+    meshed = sorted({c[0].split(",")[0] for c in script.calls
+                     if c[1] == "refine" and c[2] == 81})
+    assert plan.success and plan.knots == 81 and plan.cost == 60.0
+    assert meshed == ["start 1"] and su.DENSE_TRUST * 51.0 >= 60.0
