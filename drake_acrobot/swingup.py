@@ -619,8 +619,10 @@ def _beyond(problem, strategy, name, refiner, optima, summary, polished, polish,
     more than ``DENSE_TRUST`` times its cost after the ranking mesh (or none met), the next
     optima ranked cheaper than it whose ranking knots miss by at most
     ``Strategy.reject_miss`` are polished too (up to ``polish_candidates`` more), and
-    densified where they miss. The plan is the cheapest that meets it on either grid.
-    Returns (the problem planned, its polished entries, notes)."""
+    densified where they miss. The plan is the cheapest that meets it on either grid; where
+    none does, the closest of the first polished, as without them (so that
+    ``Strategy.reject_miss`` judges the same knots). Returns (the problem planned, its
+    polished entries, notes)."""
     every = strategy.polish_beyond
     tried, dense = _densified(problem, strategy, name, refiner, polished, reports, progress,
                               every=every)
@@ -635,8 +637,8 @@ def _beyond(problem, strategy, name, refiner, optima, summary, polished, polish,
             if best is not None and (_trusted(best) or optima[k].cost >= best[1]):
                 break
             entry = polish(k, optima[k])
-            polished.append(entry)
-            if not entry[0]:
+            if not entry[0]:  # a miss is no fallback: the plan, if none meets, as before
+                polished.append(entry)
                 met.append(entry)
                 continue
             _, more_dense = _densified(problem, strategy, name, refiner, [entry], reports,

@@ -1193,3 +1193,18 @@ def test_a_densified_plan_near_its_ranked_cost_ends_the_polish(monkeypatch):
                      if c[1] == "refine" and c[2] == 81})
     assert plan.success and plan.knots == 81 and plan.cost == 60.0
     assert meshed == ["start 1"] and su.DENSE_TRUST * 51.0 >= 60.0
+
+
+def test_polish_beyond_leaves_the_fallback_where_nothing_meets(monkeypatch):
+    # nothing meets the tolerance on either grid: the plan is the closest of the first
+    # polished (start 1's, missing by 3), not a further optimum that misses by less (0.5),
+    # so that reject_miss judges what it judged without polish_beyond
+    Script(monkeypatch, _dear_when_dense)
+    _scripted_mesh_by(monkeypatch, lambda knots, cost: False)
+    monkeypatch.setattr(su, "knot_integration_errors", lambda params, t, x, u: np.full(
+        len(t) - 1, 3.0 if x[0, 0] == 51.0 else 0.5))
+    for beyond in (True, False):
+        plan = plan_swingup(PROBLEM, solver="snopt", strategy=Strategy(
+            **dict(BEYOND, reject_miss=10.0, polish_beyond=beyond)))
+        assert plan.success and plan.cost == 51.0 and plan.knots == 41
+        assert any("nor on 81 (Strategy.densify)" in n for n in plan.notes)
