@@ -522,18 +522,12 @@ class Strategy:
         if self.s_windings is not None and not all(_is_revolutions(a) for a in self.s_windings):
             raise ProblemError(f"Strategy.s_windings must be None or finite nonzero "
                                f"revolutions, got {self.s_windings!r}")
-        if not all(given is None or (isinstance(given, tuple)
-                                     and all(_is_revolutions(a) for a in given))
-                   for given in _members(self.line_windings)):
-            raise ProblemError(f"Strategy.line_windings must be None or a tuple of finite "
-                               f"nonzero revolutions (a ByLinks: each), "
-                               f"got {self.line_windings!r}")
-        if not all(given is None or (isinstance(given, tuple)
-                                     and all(_is_revolutions(a) for a in given))
-                   for given in _members(self.least_effort_s_windings)):
-            raise ProblemError(f"Strategy.least_effort_s_windings must be None or a tuple of "
-                               f"finite nonzero revolutions (a ByLinks: each), "
-                               f"got {self.least_effort_s_windings!r}")
+        for name in ("line_windings", "least_effort_s_windings"):
+            if not all(given is None or (isinstance(given, tuple)
+                                         and all(_is_revolutions(a) for a in given))
+                       for given in _members(getattr(self, name))):
+                raise ProblemError(f"Strategy.{name} must be None or a tuple of finite nonzero "
+                                   f"revolutions (a ByLinks: each), got {getattr(self, name)!r}")
         for given in _members(self.continuations):
             _check_continuations(given)
         for name in ("pumping_starts", "local_lineages", "hold_longest"):

@@ -569,10 +569,10 @@ def _answer(report: StageReport, status: str | None = None,
 def _polish(problem, strategy, name, refiner, found, progress):
     """Step 3 of the strategy: the cheapest optima (by their cost after the ranking mesh) get
     the full mesh, up to ``Strategy.polish_candidates`` of them until one's knots meet the
-    tolerance; where none's do, the next that could be a plan too and the same on twice the
-    segments (:func:`_beyond`). The cheapest that meets it (else the one that came closest)
-    is solved once more on the plant, the next if that fails. If no start completed, the
-    furthest start is reported as failed.
+    tolerance; where none's do, the same on twice the segments and, with
+    ``Strategy.polish_beyond``, the next optima (:func:`_beyond`). The cheapest that meets it
+    (else the one that came closest) is solved once more on the plant, the next if that
+    fails. If no start completed, the furthest start is reported as failed.
     Returns (the problem planned, answer, every report, the optima found, notes)."""
     reports = list(found.reports)
     optima = distinct(found.candidates)
@@ -633,7 +633,7 @@ def _beyond(problem, strategy, name, refiner, optima, summary, polished, polish,
         more = [k for k, _ in enumerate(optima)
                 if k not in done and summary[k]["worst_segment_error"] <= bound]
         for k in more[: strategy.polish_candidates]:
-            best = min([entry for entry in met] + ([dense[1]] if dense else []), default=None)
+            best = min(met + ([dense[1]] if dense else []), default=None)
             if best is not None and (_trusted(best) or optima[k].cost >= best[1]):
                 break
             entry = polish(k, optima[k])
