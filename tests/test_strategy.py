@@ -459,14 +459,8 @@ def test_a_free_duration_is_held_at_the_longest_until_the_last_stage(monkeypatch
 
 def _scripted_mesh(monkeypatch, meets):
     """The mesh scripted: its knots meet the tolerance on a grid of ``knots`` iff
-    ``meets(knots)``."""
-    def mesh(problem, samples, stage, strategy, label):
-        knots = len(samples[0])
-        status = "kept the knots" + ("" if meets(knots) else " (over the tolerance 0.01)")
-        return [StageReport("mesh", label, knots, "ipopt", "numpy", True, status,
-                            float(samples[1][0, 0]), 0.0, None, 0, samples,
-                            within_tolerance=meets(knots))]
-    monkeypatch.setattr(strategy_module, "_mesh", mesh)
+    ``meets(knots)`` (:func:`_scripted_mesh_by`, whatever their cost)."""
+    _scripted_mesh_by(monkeypatch, lambda knots, cost: meets(knots))
 
 
 DENSE = dict(seed_starts=2, local_rounds=0, workers=1, windings=(0,), s_windings=(),
