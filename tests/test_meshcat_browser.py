@@ -3,8 +3,15 @@ WebGL), screenshotted early and late in the animation."""
 
 from __future__ import annotations
 
+import contextlib
+import os
 import shutil
+import signal
 import subprocess
+import sys
+import time
+import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -21,25 +28,41 @@ pytestmark = pytest.mark.skipif(CHROMIUM is None, reason="no Chromium installed 
 WIDTH, HEIGHT = 800, 600
 
 
-def screenshot(html, png, profile, milliseconds):
+def screenshot(html, png, profile, milliseconds, attempts=3, timeout=60, browser=None):
     """Chromium's view of ``html`` after ``milliseconds`` of (virtual) time, each call in a
-    fresh profile under ``profile``; a browser that hangs (seen once in CI, with one profile
-    for both shots) is started once more in another, and what it shows is still checked."""
-    for attempt in range(2):
+    fresh profile under ``profile``. Headless Chromium now and then hangs in a screenshot
+    (CI: a late shot 120 s, twice in a row, while the hung attempt's renderer and GPU
+    processes lived on): a hung browser is killed with its whole process group and started
+    again, up to ``attempts`` times; what it shows is still checked."""
+    for attempt in range(attempts):
+        process = subprocess.Popen(
+            [browser or CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic",
+             "--no-first-run", "--disable-background-networking", "--disable-component-update",
+             "--disable-sync", "--enable-unsafe-swiftshader",
+             f"--user-data-dir={profile / f'{png.stem}-{attempt}'}",
+             f"--window-size={WIDTH},{HEIGHT}", f"--virtual-time-budget={milliseconds}",
+             f"--screenshot={png}", html.as_uri()],
+            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=True)
         try:
-            subprocess.run([CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu",
-                            "--disable-quic", "--no-first-run", "--disable-background-networking",
-                            "--disable-component-update", "--disable-sync",
-                            "--enable-unsafe-swiftshader",
-                            f"--user-data-dir={profile / f'{png.stem}-{attempt}'}",
-                            f"--window-size={WIDTH},{HEIGHT}",
-                            f"--virtual-time-budget={milliseconds}", f"--screenshot={png}",
-                            html.as_uri()], check=True, capture_output=True, timeout=120)
-            break
+            _, stderr = process.communicate(timeout=timeout)
         except subprocess.TimeoutExpired:
-            if attempt == 1:
+            warnings.warn(f"headless Chromium hung {timeout} s on {png.name}, attempt "
+                          f"{attempt + 1} of {attempts}", stacklevel=2)
+            kill_group(process)
+            process.communicate()
+            if attempt == attempts - 1:
                 raise
+            continue
+        kill_group(process)  # no helper process outlives its browser
+        assert process.returncode == 0, stderr.decode(errors="replace")[-2000:]
+        break
     return imread(png)[:, :, :3]
+
+
+def kill_group(process):
+    """SIGKILL to every process of ``process``'s group (its own session), if any is left."""
+    with contextlib.suppress(ProcessLookupError):
+        os.killpg(process.pid, signal.SIGKILL)
 
 
 def masses(image):
@@ -77,3 +100,41 @@ def test_the_chain_is_in_view_and_swings_up(tmp_path, name):
     assert low[:, 0].mean() > HEIGHT / 2 + 20  # hanging: the masses below the shoulder
     assert high[:, 0].mean() < HEIGHT / 2 - 20  # upright: above it, all of them in view
     assert high[:, 0].min() > 25  # the top mass is not cut off
+
+
+FAKE_BROWSER = """#!{python}
+import subprocess, sys, time
+args = dict(a[2:].split("=", 1) for a in sys.argv[1:] if "=" in a)
+if args["user-data-dir"].endswith("-0"):  # the first attempt hangs, with a helper process
+    helper = subprocess.Popen(["sleep", "300"])
+    open(args["user-data-dir"] + ".helper", "w").write(str(helper.pid))
+    time.sleep(300)
+import numpy as np
+from matplotlib.image import imsave
+imsave(args["screenshot"], np.ones((4, 4, 3)))
+"""
+
+
+def test_a_hung_browser_is_killed_with_its_helpers_and_started_again(tmp_path):
+    fake = tmp_path / "browser"
+    fake.write_text(FAKE_BROWSER.format(python=sys.executable))
+    fake.chmod(0o755)
+    profile = tmp_path / "profile"
+    profile.mkdir()
+    with pytest.warns(UserWarning, match="hung 2 s on shot.png, attempt 1 of 3"):
+        image = screenshot(tmp_path / "page.html", tmp_path / "shot.png", profile, 100,
+                           timeout=2, browser=str(fake))
+    assert image.shape == (4, 4, 3)
+    helper = int((profile / "shot-0.helper").read_text())
+    time.sleep(0.5)
+    assert not alive(helper), "the hung browser's helper process lives on"
+
+
+def alive(pid):
+    """Whether process ``pid`` runs (a zombie, killed and not yet reaped, does not)."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    stat = Path(f"/proc/{pid}/stat")
+    return not stat.exists() or stat.read_text().rsplit(")", 1)[1].split()[0] != "Z"
