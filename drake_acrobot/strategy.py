@@ -1101,7 +1101,9 @@ links only, one retry round: a good plan sooner (or sooner told there is none), 
 best one (``--quick``). Measured (docs/benchmarks.md, stop 43): at 2 links its two rounds of
 local search take the note's three rows and 12 of 16 random acrobots within 1 % of their best
 known (without them 2 of 3 and 6 of 16), in half to two thirds of the default's iterations;
-with 3 and 4 links its plans cost 1.6-2.1 times the default's (stop 44)."""
+with 3 and 4 links its plans cost 1.6-2.1 times the default's (stop 44). No line winding: at
+seeds 0-3 it takes the 6 s row to its best known at two seeds and the free 2-6 s from it at
+one, in 8 % more iterations, the random acrobots as they were (stop 56)."""
 
 PLAIN = Strategy(use_seed=False, quadratic_cost=False, mesh_tolerance=None)
 """No strategy: stock ``DirectCollocation`` (its own ``AddRunningCost``), one solve at the
