@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from matplotlib.image import imread
+from matplotlib.image import imread, imsave
 
 from drake_acrobot import default_params
 from drake_acrobot.chains import reference_chain
@@ -103,15 +103,13 @@ def test_the_chain_is_in_view_and_swings_up(tmp_path, name):
 
 
 FAKE_BROWSER = """#!{python}
-import subprocess, sys, time
+import shutil, subprocess, sys, time
 args = dict(a[2:].split("=", 1) for a in sys.argv[1:] if "=" in a)
 if args["user-data-dir"].endswith("-0"):  # the first attempt hangs, with a helper process
     helper = subprocess.Popen(["sleep", "300"])
     open(args["user-data-dir"] + ".helper", "w").write(str(helper.pid))
     time.sleep(300)
-import numpy as np
-from matplotlib.image import imsave
-imsave(args["screenshot"], np.ones((4, 4, 3)))
+shutil.copy(args["user-data-dir"].rsplit("/", 2)[0] + "/white.png", args["screenshot"])
 """
 
 
@@ -121,6 +119,7 @@ def test_a_hung_browser_is_killed_with_its_helpers_and_started_again(tmp_path):
     fake.chmod(0o755)
     profile = tmp_path / "profile"
     profile.mkdir()
+    imsave(tmp_path / "white.png", np.ones((4, 4, 3)))  # what the fake "shows", made here
     with pytest.warns(UserWarning, match="hung 2 s on shot.png, attempt 1 of 3"):
         image = screenshot(tmp_path / "page.html", tmp_path / "shot.png", profile, 100,
                            timeout=2, browser=str(fake))
