@@ -83,11 +83,12 @@ def test_the_chain_is_in_view_and_swings_up(tmp_path, name):
     n, T = params.n_links, 3.0
     t = np.linspace(0.0, T, 91)
     x = np.zeros((len(t), 2 * n))
-    x[:, 0] = np.pi * t / T  # hanging to upright, straight
+    x[:, 0] = np.pi * np.minimum(t / (0.6 * T), 1.0)  # hanging to upright, straight, held
     html = tmp_path / "meshcat.html"
     save_meshcat_html(params, t, x, html)
     early = screenshot(html, tmp_path / "early.png", tmp_path / "profile", 100)
-    late = screenshot(html, tmp_path / "late.png", tmp_path / "profile", int(T * 1000) + 1500)
+    # upright and still playing: every CI hang was a shot taken after the animation ended
+    late = screenshot(html, tmp_path / "late.png", tmp_path / "profile", int(0.9 * T * 1000))
     for image in (early, late):
         pixels = chain(image)
         assert len(pixels) > 200, "the chain is not drawn"
