@@ -126,7 +126,9 @@ def test_a_hung_browser_is_killed_with_its_helpers_and_started_again(tmp_path):
                            timeout=2, browser=str(fake))
     assert image.shape == (4, 4, 3)
     helper = int((profile / "shot-0.helper").read_text())
-    time.sleep(0.5)
+    deadline = time.monotonic() + 10.0  # SIGKILL is delivered, not waited for: poll, not sleep
+    while alive(helper) and time.monotonic() < deadline:
+        time.sleep(0.05)
     assert not alive(helper), "the hung browser's helper process lives on"
 
 
