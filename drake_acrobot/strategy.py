@@ -332,6 +332,13 @@ class Strategy:
             dear. Measured (docs/benchmarks.md, stop 55): random acrobot 17 with seed 3,
             whose three cheapest optima miss by 3.9-61 rad on 49 knots, planned 477.5 (2.37
             times its best known) from the second densified, where its fifth missed by 0.095.
+        least_effort_beyond: where the plan comes from ``polish_beyond``, past cheaper
+            optima whose knots miss the model by more than ``reject_miss`` even after the
+            mesh (the plan the old rule rejected, going to the least effort limits), the
+            least effort route is run too and the cheaper of the two plans is kept.
+            Measured (docs/benchmarks.md, stop 57): random acrobot 19 with seed 1, whose
+            four cheapest optima miss by 6-10 rad, planned 233.2 from the fifth; the least
+            effort route plans 118.6, its best known. False: the plan beyond, however dear.
         mesh_restart: the full mesh (polish and densify) restarts once from a move's knots
             ``RESTART_GAIN`` cheaper than those it kept, where its moves end over the
             tolerance (:attr:`Mesh.restart`: re-solves on moved grids sometimes slide into a
@@ -430,6 +437,7 @@ class Strategy:
     polish_candidates: int = 3
     densify: bool = True
     polish_beyond: bool = True
+    least_effort_beyond: bool = True
     mesh_restart: bool = True
     workers: int | None = None
     use_seed: bool = True
@@ -486,7 +494,8 @@ class Strategy:
                 _is_number(v) and math.isfinite(v) and v > 0 for v in self.hop_sigmas):
             raise ProblemError(f"Strategy.hop_sigmas must be finite amplitudes > 0 (rad), "
                                f"got {self.hop_sigmas!r}")
-        for name in ("densify", "polish_beyond", "mesh_restart", "least_effort_families"):
+        for name in ("densify", "polish_beyond", "least_effort_beyond", "mesh_restart",
+                     "least_effort_families"):
             if not isinstance(getattr(self, name), bool):
                 raise ProblemError(f"Strategy.{name} must be True or False, "
                                    f"got {getattr(self, name)!r}")

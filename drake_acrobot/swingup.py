@@ -358,21 +358,22 @@ def plan_swingup(
         described = strategy.describe(problem)
         if progress is not None:
             progress(f"strategy: {described}")
+        given = problem
         with worker_pool(strategy, executor) as pool:
             found = search(problem, strategy, refiner, pool, progress)
-            problem, answer, stages, optima, notes = _polish(problem, strategy, name, refiner,
-                                                             found, progress)
+            problem, answer, stages, optima, notes, passed = _polish(
+                problem, strategy, name, refiner, found, progress)
         answer, missed = _rejected(problem, strategy, answer)
         if not answer.success and (missed or not optima):
             # knots that missed the model even meshed: a swing-up may need finer ones
             looked = _finer(problem) if missed else problem
-            with worker_pool(strategy, executor) as pool:
-                answer, stages, least = _least_effort(looked, strategy, seed_solver, answer,
-                                                       stages, pool, progress)
-            if least is not None and least.scale <= 1.0:
-                problem, answer, stages, optima, notes = _from_least_effort(
-                    problem, looked, strategy, name, refiner, least, answer, stages, progress)
-                answer, _ = _rejected(problem, strategy, answer)
+            problem, answer, stages, optima, notes, least = _least_effort_route(
+                problem, looked, strategy, seed_solver, name, refiner, answer, stages, optima,
+                notes, executor, progress)
+        elif answer.success and _passed_no_trajectory(strategy, passed):
+            problem, answer, stages, optima, notes, least = _cheaper_of_least_effort(
+                given, problem, strategy, seed_solver, name, refiner, answer, stages, optima,
+                notes, passed, executor, progress)
         tolerance = strategy.mesh_tolerance
         notes += () if strategy.budget_s is None else (
             f"the time budget of {strategy.budget_s:g} s ran {found.budget_rounds} round(s) of "
@@ -381,6 +382,66 @@ def plan_swingup(
     wall = time.perf_counter() - start
     return replace(_result(problem, name, seed_solver, answer, wall, stages, tolerance, optima,
                            notes=notes, strategy=described), least_effort=least)
+
+
+def _least_effort_route(problem, looked, strategy, seed_solver, name, refiner, answer,
+                        stages, optima, notes, executor, progress):
+    """A failed plan's way on: the least effort limits looked for on ``looked``'s grid and,
+    where within the limits, the swing-up found there re-solved and polished
+    (:func:`_from_least_effort`), checked against the model again. Returns (the problem
+    planned, answer, every report, optima, notes, the LeastEffort found or None)."""
+    with worker_pool(strategy, executor) as pool:
+        answer, stages, least = _least_effort(looked, strategy, seed_solver, answer, stages,
+                                               pool, progress)
+    if least is not None and least.scale <= 1.0:
+        problem, answer, stages, optima, notes = _from_least_effort(
+            problem, looked, strategy, name, refiner, least, answer, stages, progress)
+        answer, _ = _rejected(problem, strategy, answer)
+    return problem, answer, stages, optima, notes, least
+
+
+def _passed_no_trajectory(strategy, passed: float | None) -> bool:
+    """Whether ``Strategy.least_effort_beyond`` applies: the plan came from beyond cheaper
+    optima whose closest still missed the model by ``passed`` (rad, rad/s), over
+    ``Strategy.reject_miss``: without ``polish_beyond`` the plan would have been rejected
+    and gone to the least effort limits."""
+    bound, limit = strategy.reject_miss, strategy.mesh_tolerance
+    return (strategy.least_effort_beyond and passed is not None and bound is not None
+            and limit is not None and passed > bound)
+
+
+def _cheaper_of_least_effort(given, problem, strategy, seed_solver, name, refiner, answer,
+                             stages, optima, notes, passed, executor, progress):
+    """``Strategy.least_effort_beyond``: the least effort route (on four times ``given``'s
+    segments, as after a rejection) beside the plan from beyond; the cheaper successful
+    plan whose knots obey the model is kept, both routes' optima and solver calls are
+    reported. Returns what :func:`_least_effort_route` does (``least`` None where the plan
+    from beyond is kept)."""
+    failed = replace(answer, success=False, status=(
+        f"the optima ranked cheaper than the plan ({answer.cost:.6g}) miss the model by "
+        f"{passed:.3g} (rad, rad/s) at best"))
+    other, found, reports, more, said, least = _least_effort_route(
+        given, _finer(given), strategy, seed_solver, name, refiner, failed, stages, (), (),
+        executor, progress)
+    cleared = tuple(dict(o, chosen=False) for o in optima)
+    if found.success and found.cost < answer.cost and _obeys(other, found, strategy):
+        note = (f"the plan from beyond ({answer.cost:.6g}, Strategy.polish_beyond) passed "
+                f"cheaper optima missing the model by {passed:.3g}; the least effort route "
+                f"planned {found.cost:.6g}, kept (Strategy.least_effort_beyond)")
+        return other, found, reports, cleared + tuple(more), (*said, note), least
+    outcome = f"planned {found.cost:.6g}" if found.success else "planned nothing"
+    note = (f"the plan passed cheaper optima missing the model by {passed:.3g} "
+            f"(Strategy.polish_beyond); the least effort route {outcome}, so the plan from "
+            f"beyond is kept (Strategy.least_effort_beyond)")
+    return problem, answer, reports, tuple(optima) + tuple(
+        dict(o, chosen=False) for o in more), (*notes, note), None
+
+
+def _obeys(problem, answer: _Answer, strategy) -> bool:
+    """Whether every segment of an answer's knots, integrated on its own, lands within
+    ``Strategy.mesh_tolerance`` of the next knot."""
+    errors = knot_integration_errors(problem.params, answer.t, answer.x, answer.u)
+    return bool(np.max(errors) <= strategy.mesh_tolerance)
 
 
 def _rejected(problem, strategy, answer: _Answer) -> tuple[_Answer, bool]:
@@ -460,8 +521,8 @@ def _from_least_effort(problem, looked, strategy, name, refiner, least, failed, 
                   f"failed: {result[-1].describe()}")
         return problem, replace(failed, status=status), tuple(reports), (), ()
     found = SearchResult(tuple(reports), (replace(origin, reports=result),))
-    problem, answer, reports, optima, notes = _polish(looked, strategy, name, refiner, found,
-                                                      progress)
+    problem, answer, reports, optima, notes, _ = _polish(looked, strategy, name, refiner,
+                                                         found, progress)
     said = (f"the search found no plan; the plan is re-solved on {problem.knots} knots from "
             f"a swing-up found within {least.scale:.3g} times the effort limits "
             f"(Strategy.least_effort_starts)")
@@ -573,7 +634,9 @@ def _polish(problem, strategy, name, refiner, found, progress):
     ``Strategy.polish_beyond``, the next optima (:func:`_beyond`). The cheapest that meets it
     (else the one that came closest) is solved once more on the plant, the next if that
     fails. If no start completed, the furthest start is reported as failed.
-    Returns (the problem planned, answer, every report, the optima found, notes)."""
+    Returns (the problem planned, answer, every report, the optima found, notes, and where
+    the plan comes from beyond the first polished optima, the worst segment error of the
+    closest of those, else None)."""
     reports = list(found.reports)
     optima = distinct(found.candidates)
     summary = [_optimum(problem, c) for c in optima]
@@ -587,10 +650,11 @@ def _polish(problem, strategy, name, refiner, found, progress):
         polished.append(polish(k, c))
         if not polished[-1][0]:
             break
-    notes = ()
+    notes, passed = (), None
     if polished and all(miss for miss, *_ in polished):
-        problem, polished, notes = _beyond(problem, strategy, name, refiner, optima, summary,
-                                           polished, polish, reports, progress)
+        problem, polished, notes, passed = _beyond(problem, strategy, name, refiner, optima,
+                                                   summary, polished, polish, reports,
+                                                   progress)
     rest = [(True, math.inf, k, c, ()) for k, c in enumerate(optima)
             if k not in {entry[2] for entry in polished}]
     for _, _, k, c, meshed in sorted(polished) + rest:
@@ -598,10 +662,10 @@ def _polish(problem, strategy, name, refiner, found, progress):
         result = _run(problem, c, final, strategy, refiner, name, reports, progress, samples)
         if result[-1].success:
             summary[k]["chosen"] = True
-            return problem, _answer(result[-1]), tuple(reports), tuple(summary), notes
+            return problem, _answer(result[-1]), tuple(reports), tuple(summary), notes, passed
     if optima:
-        return problem, _answer(result[-1]), tuple(reports), tuple(summary), notes
-    return problem, _failed(problem, reports), tuple(reports), tuple(summary), ()
+        return problem, _answer(result[-1]), tuple(reports), tuple(summary), notes, passed
+    return problem, _failed(problem, reports), tuple(reports), tuple(summary), (), None
 
 
 def _polished(problem, strategy, name, refiner, mesh, k, c, reports, progress) -> tuple:
@@ -622,8 +686,10 @@ def _beyond(problem, strategy, name, refiner, optima, summary, polished, polish,
     densified where they miss. The plan is the cheapest that meets it on either grid; where
     none does, the closest of the first polished, as without them (so that
     ``Strategy.reject_miss`` judges the same knots). Returns (the problem planned, its
-    polished entries, notes)."""
+    polished entries, notes, and where the plan is an optimum beyond the first polished,
+    the worst segment error of the closest of those, else None)."""
     every = strategy.polish_beyond
+    first = {entry[2]: entry[1] for entry in polished}  # each one's worst segment error
     tried, dense = _densified(problem, strategy, name, refiner, polished, reports, progress,
                               every=every)
     met = []  # the polished beyond that meet the tolerance on the problem's knots
@@ -645,21 +711,24 @@ def _beyond(problem, strategy, name, refiner, optima, summary, polished, polish,
                                        progress, every=True)
             if more_dense is not None and (dense is None or more_dense[1] < dense[1]):
                 dense = more_dense
+    passed = min(first.values())
     if dense is not None and (not met or dense[1][1] < min(met)[1]):
         return dense[0], [dense[1]], (
             f"no optimum's knots came within the tolerance on the problem's {problem.knots} "
             f"knots{' at a lesser cost' if met else ''}; the plan is on {dense[0].knots}, "
-            f"twice the segments (Strategy.densify)",)
+            f"twice the segments (Strategy.densify)",), (
+            None if dense[1][2] in first else passed)
     if met:
         return problem, polished, (
             f"the {strategy.polish_candidates} cheapest optima's knots missed the tolerance; "
-            f"the plan is the cheapest of the next that meets it (Strategy.polish_beyond)",)
+            f"the plan is the cheapest of the next that meets it (Strategy.polish_beyond)",
+        ), passed
     if tried:
         return problem, polished, (
             f"no optimum's knots came within the tolerance on the problem's {problem.knots} "
             f"knots, nor on {tried} (Strategy.densify): the plan is on {problem.knots} and "
-            f"misses it",)
-    return problem, polished, ()
+            f"misses it",), None
+    return problem, polished, (), None
 
 
 def _trusted(entry) -> bool:

@@ -88,7 +88,7 @@ def test_a_plan_of_knots_that_miss_fails_and_states_its_least_effort_limits(monk
     monkeypatch.setattr(su, "search", lambda problem, *args: SimpleNamespace(
         reports=(), candidates=(), budget_rounds=0))
     monkeypatch.setattr(su, "_polish", lambda problem, *args: (
-        problem, su._answer(final), (final,), (optimum,), ()))
+        problem, su._answer(final), (final,), (optimum,), (), None))
     monkeypatch.setattr(su, "least_effort", lambda problem, **kwargs: asked.append(
         (problem.knots, kwargs)))
     plan = plan_swingup(PROBLEM, solver="snopt",
@@ -121,7 +121,7 @@ def test_a_swing_up_found_on_finer_knots_is_planned_there_and_checked_again(monk
     monkeypatch.setattr(su, "search", lambda problem, *args: SimpleNamespace(
         reports=(), candidates=(), budget_rounds=0))
     monkeypatch.setattr(su, "_polish", lambda problem, *args: (
-        problem, su._answer(final), (final,), ({"cost": 1.0},), ()))
+        problem, su._answer(final), (final,), ({"cost": 1.0},), (), None))
     monkeypatch.setattr(su, "least_effort", lambda problem, **kwargs: within)
     monkeypatch.setattr(su, "_from_least_effort", from_least)
     plan = plan_swingup(PROBLEM, solver="snopt", strategy=Strategy(workers=1))

@@ -14,6 +14,7 @@ import pytest
 import drake_acrobot.strategy as strategy_module
 import drake_acrobot.swingup as su
 from drake_acrobot import AcrobotParams, ProblemError, default_params
+from drake_acrobot.least_effort import LeastEffort
 from drake_acrobot.stages import Final, Hop, Mesh, Refine, Seed, StageReport, Start, Warp
 from drake_acrobot.strategy import (
     QUICK,
@@ -1130,6 +1131,89 @@ def test_polish_beyond_skips_optima_whose_knots_are_no_trajectory(monkeypatch):
     assert [o["worst_segment_error"] for o in plan.optima] == [0.5, 5.0, 0.5, 0.5]
     with pytest.raises(ProblemError, match="polish_beyond"):
         Strategy(polish_beyond="yes")
+
+
+def _beyond_no_trajectory(monkeypatch, least_cost):
+    """The polish scripted past a cheaper optimum that is no trajectory: start 1's optimum
+    (51) and start 2's (52) miss the model by 5 rad (over reject_miss 1), the others by 0.5,
+    and only start 3's (53) meets the tolerance; the least effort route (scripted) finds a swing-up within
+    the limits, planned at ``least_cost`` (None: it fails) with knots that obey the model.
+    Returns the list the route's calls are logged in."""
+    Script(monkeypatch, _dear_when_dense)
+    _scripted_mesh_by(monkeypatch, lambda knots, cost: cost == 53.0)
+    monkeypatch.setattr(su, "knot_integration_errors", lambda params, t, x, u: np.full(
+        len(t) - 1, {51.0: 5.0, 52.0: 5.0, least_cost: 1e-4}.get(x[0, 0], 0.5)))
+    calls = []
+    K = 4 * PROBLEM.knots - 3
+    t, u = np.linspace(0.0, 4.0, K), np.zeros((K, 1))
+    found = (t, np.full((K, 4), least_cost or 0.0), u)
+    within = LeastEffort(0.7, (7.0,), "start 4", samples=found)
+
+    def least(problem, **kwargs):
+        calls.append(("least", problem.knots))
+        return within
+
+    def from_least(problem, looked, strategy, name, refiner, least, failed, stages, progress):
+        calls.append(("from", problem.knots, looked.knots))
+        report = StageReport("final", "least", K, "snopt", "plant", least_cost is not None,
+                             "scripted", least_cost or 1e9, 0.0, None, 0, found)
+        optimum = {"cost": least_cost, "found_by": "least effort", "chosen": True}
+        return looked, su._answer(report), (*stages, report), (optimum,), ("re-solved",)
+
+    monkeypatch.setattr(su, "least_effort", least)
+    monkeypatch.setattr(su, "_from_least_effort", from_least)
+    return calls
+
+
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")  # scripted knots: no trajectory
+@pytest.mark.parametrize("route", [True, False])
+def test_a_plan_past_optima_that_are_no_trajectory_loses_to_a_cheaper_least_effort_plan(
+        monkeypatch, route):
+    # the plan from beyond (53) passed optima missing by 5 rad, which the rule without
+    # polish_beyond rejected and went to the least effort limits: that route runs too (on
+    # four times the segments) and its plan, 40, is kept, with both routes' optima
+    calls = _beyond_no_trajectory(monkeypatch, 40.0)
+    plan = plan_swingup(PROBLEM, solver="snopt", strategy=Strategy(
+        **dict(BEYOND, reject_miss=1.0, least_effort_beyond=route)))
+    assert plan.success
+    if not route:
+        assert plan.cost == 53.0 and calls == [] and plan.least_effort is None
+        return
+    assert calls == [("least", 161), ("from", 41, 161)]
+    assert plan.cost == 40.0 and plan.knots == 161 and plan.least_effort is not None
+    assert [o["cost"] for o in plan.optima] == [51.0, 52.0, 53.0, 54.0, 40.0]
+    assert [o["chosen"] for o in plan.optima] == [False] * 4 + [True]
+    assert any("least effort route planned 40, kept" in n for n in plan.notes)
+
+
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")  # scripted knots: no trajectory
+@pytest.mark.parametrize("least_cost", [60.0, None])
+def test_a_plan_past_optima_that_are_no_trajectory_is_kept_where_least_effort_is_dearer(
+        monkeypatch, least_cost):
+    # the least effort route plans dearer (60) or fails: the plan from beyond is kept
+    calls = _beyond_no_trajectory(monkeypatch, least_cost)
+    plan = plan_swingup(PROBLEM, solver="snopt",
+                        strategy=Strategy(**dict(BEYOND, reject_miss=1.0)))
+    assert calls == [("least", 161), ("from", 41, 161)]
+    assert plan.success and plan.cost == 53.0 and plan.knots == 41
+    assert plan.least_effort is None
+    assert [o["chosen"] for o in plan.optima] == [False, False, True, False, False]
+    said = "planned 60" if least_cost else "planned nothing"
+    assert any(said + ", so the plan from beyond is kept" in n for n in plan.notes)
+
+
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")  # scripted knots: no trajectory
+def test_a_plan_past_optima_that_only_miss_the_tolerance_runs_no_least_effort(monkeypatch):
+    # the polished optimum passed (51) misses by 0.9 only (under reject_miss 1): not the
+    # case the least effort route is for, so it is not run
+    calls = _beyond_no_trajectory(monkeypatch, 40.0)
+    monkeypatch.setattr(su, "knot_integration_errors", lambda params, t, x, u: np.full(
+        len(t) - 1, {51.0: 0.9, 52.0: 5.0}.get(x[0, 0], 0.5)))
+    plan = plan_swingup(PROBLEM, solver="snopt",
+                        strategy=Strategy(**dict(BEYOND, reject_miss=1.0)))
+    assert plan.success and plan.cost == 53.0 and calls == []
+    with pytest.raises(ProblemError, match="least_effort_beyond"):
+        Strategy(least_effort_beyond=1)
 
 
 def test_densify_stops_at_optima_dearer_than_the_cheapest_plan(monkeypatch):
