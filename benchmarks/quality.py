@@ -25,7 +25,9 @@ problem): the best known. The ratio is the default plan's accurate cost over it,
 "within" says whether it is within 1 % and the plan's own knots meet their tolerance (every
 segment within ``Strategy.mesh_tolerance``, 0.01, of the next knot: the issue asks both of a
 plan; "NO (knots)" where the ratio is within but the knots miss, since the accurate re-solve
-may then have moved to an optimum the plan itself is not).
+may then have moved to an optimum the plan itself is not). With ``--no-deep`` a row with no
+stored knots would be scored against its own plan: it says "no reference" and is not
+counted.
 
 Problems: the note's 2-link acrobot at 4 s and 6 s and with a free duration of 2-6 s, the
 same three for the 3-link (``--links 3``), longer point-mass chains at 4 s (``--links N``),
@@ -341,7 +343,7 @@ def main(argv=None) -> int:
           f"{'its':>6} | "
           f"{'acc':>8} {'acc err':>7} | {'ref':>8} {'ref T':>5} {'acc err':>7} {'wall s':>6} | "
           f"{'known':>8} | {'ratio':>6} within")
-    ratios, bests = [], {}
+    ratios, bests, unscored = [], {}, 0
     for name, problem in rows:
         begin = time.perf_counter()
         plan = plan_swingup(problem, strategy=args.strategy)
@@ -364,22 +366,28 @@ def main(argv=None) -> int:
         accurate_refs = [c for c, err in ((ours, ours_err), (ref, ref_err)) if err <= ACCURATE]
         best = min((c for c in (*accurate_refs, known) if np.isfinite(c)), default=float("nan"))
         bests[name] = best
-        ratio = ours / best if ours_err <= ACCURATE else float("nan")
+        # a row with neither stored knots nor an accurate deep plan has only the plan itself
+        # to be scored against: it is left unscored, not counted within
+        scored = np.isfinite(known) or (deep is not None and ref_err <= ACCURATE)
+        ratio = ours / best if ours_err <= ACCURATE and scored else float("nan")
         knots_ok = plan.knots_meet_tolerance is not False
         if np.isfinite(ratio):  # else neither plan re-solves accurately: no reference
             ratios.append((ratio, knots_ok))
+        unscored += not scored
         print(f"{name:<44} {plan.knots:>5} | {plan.duration_s:>5.2f} {plan.effort:>8.3f} "
               f"{plan.knot_integration_error:>7.1e} {wall:>6.1f} {its:>6} "
               f"| {ours:>8.3f} {ours_err:>7.1e} "
               f"| {ref:>8.3f} {ref_T:>5.2f} {ref_err:>7.1e} {deep_wall:>6.1f} | "
-              f"{known:>8.3f} | {ratio:>6.3f} {verdict(ratio, knots_ok)}", flush=True)
+              f"{known:>8.3f} | {ratio:>6.3f} "
+              f"{verdict(ratio, knots_ok) if scored else 'no reference'}", flush=True)
     if ratios:
         within = sum(verdict(r, ok) == "yes" for r, ok in ratios)
         values = [r for r, _ in ratios]
         print(f"# within 1 % of the best known, knots within their tolerance: {within}/"
               f"{len(ratios)} with an accurate reference (knots missing it: "
               f"{sum(not ok for _, ok in ratios)}); median ratio "
-              f"{statistics.median(values):.4f}; worst {max(values):.4f}")
+              f"{statistics.median(values):.4f}; worst {max(values):.4f}"
+              + (f"; {unscored} unscored (no stored knots, no deep search)" if unscored else ""))
     return 0
 
 

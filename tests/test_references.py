@@ -86,6 +86,25 @@ def test_a_plan_counts_as_within_only_with_its_knots_within_their_tolerance(
     assert quality.verdict(ratio, knots_ok) == expected
 
 
+def test_a_row_with_nothing_to_score_it_against_is_not_counted_within(monkeypatch, capsys):
+    """Without the deep search, a row with no stored knots has only its own plan as its
+    reference: it is printed unscored and not counted (scripted plans; nothing is solved)."""
+    plan = argparse.Namespace(success=True, knots=49, duration_s=4.0, effort=50.0,
+                              knot_integration_error=1e-3, knots_meet_tolerance=True,
+                              work={"ipopt_iterations": 321})
+    monkeypatch.setattr(quality, "plan_swingup", lambda problem, strategy: plan)
+    monkeypatch.setattr(quality, "accurate_cost", lambda problem, plan: (50.0, 1e-5))
+    monkeypatch.setattr(quality, "best_known", lambda problem, name, bests: (
+        49.9 if name.startswith("random 2 ") else float("nan")))
+    assert quality.main(["--random", "2", "--no-deep", "--only", "random"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert out[1].startswith("random 1 ") and out[1].endswith("no reference")
+    assert out[2].startswith("random 2 ") and out[2].endswith("1.002 yes")
+    assert out[-1].startswith("# within 1 % of the best known, knots within their "
+                              "tolerance: 1/1 with an accurate reference")
+    assert out[-1].endswith("; 1 unscored (no stored knots, no deep search)")
+
+
 def _note_chain(**given):
     """time_to_quality's (name, problem) of the note's chain, its options as given."""
     args = argparse.Namespace(**{"links": 2, "problem": 4.0, "free": None,
