@@ -258,8 +258,10 @@ class SwingUpResult:
     ``strategy`` is the strategy as run (:meth:`Strategy.describe`); ``work`` what the search
     cost (:func:`~drake_acrobot.stages.work_of` of ``stages``; for a goal search, every goal's
     added up, as its ``solve_time_s`` is the whole search's). ``least_effort``: where no start
-    completed on a chain with effort limits, the least factor on them found for a swing-up
-    (:class:`~drake_acrobot.least_effort.LeastEffort`; None otherwise), which ``status`` states.
+    completed on a chain with effort limits (or the plan comes from the swing-up found there:
+    ``Strategy.least_effort_beyond``), the least factor on them found for a swing-up
+    (:class:`~drake_acrobot.least_effort.LeastEffort`; None otherwise), which ``status`` or
+    ``notes`` state.
     """
 
     problem: SwingUpProblem

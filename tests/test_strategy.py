@@ -1134,11 +1134,11 @@ def test_polish_beyond_skips_optima_whose_knots_are_no_trajectory(monkeypatch):
 
 
 def _beyond_no_trajectory(monkeypatch, least_cost):
-    """The polish scripted past a cheaper optimum that is no trajectory: start 1's optimum
-    (51) and start 2's (52) miss the model by 5 rad (over reject_miss 1), the others by 0.5,
-    and only start 3's (53) meets the tolerance; the least effort route (scripted) finds a swing-up within
-    the limits, planned at ``least_cost`` (None: it fails) with knots that obey the model.
-    Returns the list the route's calls are logged in."""
+    """The polish scripted past cheaper optima that are no trajectory: start 1's optimum (51)
+    and start 2's (52) miss the model by 5 rad (over reject_miss 1), the others by 0.5, and
+    only start 3's (53) meets the tolerance; the least effort route (scripted) finds a
+    swing-up within the limits, planned at ``least_cost`` (None: it fails) with knots that
+    obey the model. Returns the list the route's calls are logged in."""
     Script(monkeypatch, _dear_when_dense)
     _scripted_mesh_by(monkeypatch, lambda knots, cost: cost == 53.0)
     monkeypatch.setattr(su, "knot_integration_errors", lambda params, t, x, u: np.full(
