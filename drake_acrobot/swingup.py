@@ -442,19 +442,19 @@ def _cheaper_of_least_effort(given, problem, strategy, seed_solver, name, refine
 def _obeys(problem, answer: _Answer, strategy) -> bool:
     """Whether every segment of an answer's knots, integrated on its own, lands within
     ``Strategy.mesh_tolerance`` of the next knot."""
-    errors = knot_integration_errors(problem.params, answer.t, answer.x, answer.u)
-    return bool(np.max(errors) <= strategy.mesh_tolerance)
+    return bool(np.max(_segment_errors(problem, answer)) <= strategy.mesh_tolerance)
 
 
 def _rejected(problem, strategy, answer: _Answer) -> tuple[_Answer, bool]:
     """``Strategy.reject_miss``: a planned answer whose worst segment, integrated on its own,
     misses its next knot by more than that (where a mesh tolerance was asked) as a failure
     whose status says by how much (the notes say which grids were tried). Returns (the
-    answer, whether it was rejected)."""
+    answer, whether it was rejected); the answer keeps the errors measured."""
     bound, tolerance = strategy.reject_miss, strategy.mesh_tolerance
     if not answer.success or bound is None or tolerance is None:
         return answer, False
-    errors = knot_integration_errors(problem.params, answer.t, answer.x, answer.u)
+    errors = _segment_errors(problem, answer)
+    answer = replace(answer, segment_errors=errors)
     worst = float(np.max(errors))
     if not worst > bound:
         return answer, False
@@ -614,6 +614,15 @@ class _Answer:
     cost: float
     iterations: int | None
     evaluations: int
+    segment_errors: np.ndarray | None = None  # once measured: :func:`_segment_errors`
+
+
+def _segment_errors(problem, answer: _Answer) -> np.ndarray:
+    """Each segment of the answer's knots integrated on its own: how far it lands from the
+    next knot (rad, rad/s); measured once per answer (:func:`_rejected` keeps it)."""
+    if answer.segment_errors is not None:
+        return answer.segment_errors
+    return knot_integration_errors(problem.params, answer.t, answer.x, answer.u)
 
 
 def _answer(report: StageReport, status: str | None = None,
@@ -832,7 +841,7 @@ def _result(problem, name, seed_solver, answer: _Answer, wall, stages, knot_tole
         x_traj, u_traj = trajectories
         mid = dynamics_residuals(p, x_traj, u_traj, t, (0.5,))
         every = dynamics_residuals(p, x_traj, u_traj, t, (0.25, 0.5, 0.75))
-        segments = knot_integration_errors(p, t, x, u)
+        segments = _segment_errors(problem, answer)
     else:  # e.g. NLopt ending on NaN: keep the raw samples
         x_traj = u_traj = PiecewisePolynomial()
         mid = every = segments = np.array([np.inf])

@@ -1173,6 +1173,13 @@ def test_a_plan_past_optima_that_are_no_trajectory_loses_to_a_cheaper_least_effo
     # polish_beyond rejected and went to the least effort limits: that route runs too (on
     # four times the segments) and its plan, 40, is kept, with both routes' optima
     calls = _beyond_no_trajectory(monkeypatch, 40.0)
+    measured, errors = [], su.knot_integration_errors
+
+    def counted(params, t, x, u):
+        measured.append(x[0, 0])
+        return errors(params, t, x, u)
+
+    monkeypatch.setattr(su, "knot_integration_errors", counted)
     plan = plan_swingup(PROBLEM, solver="snopt", strategy=Strategy(
         **dict(BEYOND, reject_miss=1.0, least_effort_beyond=route)))
     assert plan.success
@@ -1180,6 +1187,7 @@ def test_a_plan_past_optima_that_are_no_trajectory_loses_to_a_cheaper_least_effo
         assert plan.cost == 53.0 and calls == [] and plan.least_effort is None
         return
     assert calls == [("least", 161), ("from", 41, 161)]
+    assert measured.count(40.0) == 1  # the kept knots integrated once: judged and reported
     assert plan.cost == 40.0 and plan.knots == 161 and plan.least_effort is not None
     assert [o["cost"] for o in plan.optima] == [51.0, 52.0, 53.0, 54.0, 40.0]
     assert [o["chosen"] for o in plan.optima] == [False] * 4 + [True]
