@@ -279,6 +279,13 @@ def with_limit(name: str, problem, limit: float):
             replace(problem, params=replace(problem.params, torque_limit=limit)))
 
 
+def with_free_duration(name: str, problem):
+    """Row ``name`` with its duration free in 2-6 s, as the note's free row: (``name free 2-6
+    s``, it)."""
+    return (f"{name} free 2-6 s",
+            replace(problem, duration=None, min_duration=2.0, max_duration=6.0))
+
+
 DURATIONS = {"4": 0, "6": 1, "free": 2}
 """The note's acrobots' rows of :func:`problems` by duration."""
 
@@ -286,7 +293,8 @@ DURATIONS = {"4": 0, "6": 1, "free": 2}
 def problem_named(words: list[str], seed: int):
     """(name, problem) of one row named on a command line: ``2-link|3-link [4|6|free]
     [|u|<=L]`` (4 s if no duration; the effort limit L N*m instead of the chain's),
-    ``random K`` (the random acrobot K of ``seed``), ``chain NAME``; a row's own name (its
+    ``random K [free]`` (the random acrobot K of ``seed``; ``free``: its duration free in
+    2-6 s, :func:`with_free_duration`), ``chain NAME``; a row's own name (its
     words, "s" included) names it too; ValueError if there is none."""
     kind, rest = words[0], [w for w in words[1:] if w not in ("s", "2-6")]
     limit = rest.pop()[len("|u|<="):] if rest and rest[-1].startswith("|u|<=") else None
@@ -299,8 +307,10 @@ def problem_named(words: list[str], seed: int):
             return with_limit(*row, float(limit))
         except ValueError as error:
             raise ValueError(f"unknown problem {' '.join(words)!r}: {error}") from None
-    if kind == "random" and rest and rest[0].isdigit() and int(rest[0]) >= 1 and limit is None:
-        return problems(2, int(rest[0]), seed)[3 + int(rest[0]) - 1]
+    if (kind == "random" and rest and rest[0].isdigit() and int(rest[0]) >= 1 and limit is None
+            and rest[1:] in ([], ["free"])):
+        name, problem = problems(2, int(rest[0]), seed)[3 + int(rest[0]) - 1]
+        return with_free_duration(name, problem) if rest[1:] else (name, problem)
     if kind == "chain" and rest and limit is None:
         return f"chain {rest[0]}", chain_problem(rest[0])
     raise ValueError(f"unknown problem {' '.join(words)!r}")

@@ -44,8 +44,21 @@ def test_a_row_with_a_tight_limit_is_the_note_chain_with_that_limit_and_names_it
     assert quality.reference_path(name).name == "2-link_4_s_u_5.csv"
 
 
+def test_a_random_acrobot_with_a_free_duration_is_that_acrobot_free_in_2_to_6_s():
+    plain_name, plain = quality.problem_named(["random", "9"], 7)
+    name, problem = quality.problem_named(["random", "9", "free"], 7)
+    assert name == f"{plain_name} free 2-6 s"
+    assert problem.params == plain.params and problem.knots == plain.knots
+    assert (problem.duration, problem.min_duration, problem.max_duration) == (None, 2.0, 6.0)
+    assert quality.problem_named(["random", "9", "free", "2-6", "s"], 7) == (name, problem)
+    # the 4 s row's stored knots are not this row's: no best known, so it is not scored
+    assert quality.stored_knots(problem, name) is None
+    assert np.isnan(quality.best_known(problem, name, {}))
+
+
 @pytest.mark.parametrize("words", [["2-link", "4", "|u|<=-1"], ["2-link", "4", "|u|<=x"],
-                                   ["random", "9", "|u|<=5"], ["2-link", "4", "6"]])
+                                   ["random", "9", "|u|<=5"], ["2-link", "4", "6"],
+                                   ["random", "9", "6"], ["random", "9", "free", "x"]])
 def test_an_unknown_row_is_refused_by_name(words):
     with pytest.raises(ValueError, match="unknown problem"):
         quality.problem_named(words, 7)
