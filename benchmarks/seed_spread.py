@@ -5,7 +5,8 @@ in can depend on which draws it gets, so one seed's plan says little about a str
 one problem, in one run, each strategy variant (``--variant`` NAME=EXPR, EXPR a ``Strategy``
 expression; ``default`` first unless ``--no-default``) plans with every ``--seeds`` seed.
 Per plan: its accurate cost (re-solved on a grid 8 times finer, every segment within 1e-3:
-``quality.accurate_cost``), wall time and the start that found it; per variant: the median,
+``quality.accurate_cost``), wall time, its search's IPOPT iterations (``its``: the work, which
+the machine's load does not blur) and the start that found it; per variant: the median,
 best and worst accurate cost, their ratios to the best known (the cheapest of the stored
 reference, ``benchmarks/reference/``, ``--best`` and the runs' own), how many seeds land
 within 1 % of it, and the median wall time.
@@ -66,7 +67,7 @@ def main(argv=None) -> int:
                 *(variant(v) for v in args.variant)]
     print(f"# {name}: {problem.knots} knots; seeds {args.seeds}")
     print(f"{'variant':<12} {'seed':>4} | {'effort':>8} {'acc':>8} {'acc err':>7} "
-          f"{'wall s':>6} | found by")
+          f"{'wall s':>6} {'its':>6} | found by")
     runs: dict[str, list[tuple[float, float]]] = {}
     for label, base in variants:
         for seed in args.seeds:
@@ -77,7 +78,7 @@ def main(argv=None) -> int:
             found = next((o["found_by"] for o in plan.optima if o["chosen"]), plan.status[:60])
             runs.setdefault(label, []).append((acc if err <= ACCURATE else math.nan, wall))
             print(f"{label:<12} {seed:>4} | {plan.effort:>8.3f} {acc:>8.3f} {err:>7.1e} "
-                  f"{wall:>6.1f} | {found}", flush=True)
+                  f"{wall:>6.1f} {plan.work['ipopt_iterations']:>6} | {found}", flush=True)
     best = cheapest_known(problem, name, args.best, [c for rows in runs.values() for c, _ in rows])
     if not math.isfinite(best):
         print("# no accurate plan: nothing to compare")
