@@ -301,7 +301,12 @@ class Strategy:
         hold_longest: for a free duration, the starts at its longest hold it through every
             stage of their path but the last, which frees it (the reverse continuation: a plan
             of the longest fixed duration is one of the free problem, and minimum effort
-            usually wants the longest); None: for more than two links.
+            usually wants the longest): True, False, or "both": the whole search and polish
+            twice, without and with, the cheaper plan kept (a time budget shared between the
+            two); None: "both" for 2 links, True for more. Measured (docs/benchmarks.md, stop
+            58): at 2 links, on the note's free 2-6 s at seeds 0-3 and 10 random acrobots
+            free in 2-6 s, each way alone misses 1 % of the better of the two on 3-4 of those
+            14 plans, neither on the same ones.
         mesh_tolerance, rank_mesh_rounds, mesh_rounds: the :class:`Mesh` stages (rad and
             rad/s): every path ends with ``rank_mesh_rounds`` moves of its knots, enough for
             optima to compare by what their knots are worth (a uniform grid under-resolves
@@ -415,7 +420,7 @@ class Strategy:
     refiner: str | None = None
     continuations: tuple[tuple[float | None, ...], ...] | ByLinks | None = None
     duration_continuation: tuple[float, float] | None = (0.5, 1.0)
-    hold_longest: bool | None = None
+    hold_longest: bool | str | ByLinks | None = None
     path: tuple | None = None
     retry_starts: int = 10
     retry_rounds: int = 3
@@ -539,13 +544,17 @@ class Strategy:
                                    f"revolutions (a ByLinks: each), got {getattr(self, name)!r}")
         for given in _members(self.continuations):
             _check_continuations(given)
-        for name in ("pumping_starts", "local_lineages", "hold_longest"):
+        for name in ("pumping_starts", "local_lineages"):
             if getattr(self, name) is not None and not isinstance(getattr(self, name), bool):
                 raise ProblemError(f"Strategy.{name} must be None, True or False, "
                                    f"got {getattr(self, name)!r}")
         if not isinstance(self.retry_at_limits, bool):
             raise ProblemError(f"Strategy.retry_at_limits must be True or False, "
                                f"got {self.retry_at_limits!r}")
+        if not all(h is None or h is True or h is False or h == "both"
+                   for h in _members(self.hold_longest)):
+            raise ProblemError(f"Strategy.hold_longest must be None, True, False or 'both' "
+                               f"(a ByLinks: each), got {self.hold_longest!r}")
         if self.path is not None and (not self.path or not isinstance(self.path[0], Seed) or not
                                       all(isinstance(s, Refine | Mesh) for s in self.path[1:])):
             raise ProblemError("Strategy.path must be a Seed followed by Refine and Mesh stages")
@@ -798,11 +807,26 @@ class Strategy:
             stages = [replace(s, hold_duration=True) for s in stages[:-1]] + stages[-1:]
         return tuple(stages)
 
+    def hold_rule(self, problem) -> bool | str:
+        """``hold_longest`` for the chain: by default "both" for 2 links, True for more."""
+        return _by_links(self.hold_longest, problem, "both", True)
+
+    def hold_variants(self, problem) -> tuple[Strategy, ...]:
+        """The strategies whose searches plan ``problem``: where :meth:`hold_rule` is "both",
+        the problem's duration free and no ``path`` declared, this one without and with the
+        longest held (each with half of any time budget); else this one alone."""
+        if (self.hold_rule(problem) != "both" or problem.duration is not None
+                or self.path is not None):
+            return (self,)
+        budget = None if self.budget_s is None else 0.5 * self.budget_s
+        return tuple(replace(self, hold_longest=held, budget_s=budget) for held in (False, True))
+
     def holds_duration(self, problem, start: Start | None) -> bool:
         """Whether ``start``'s path holds a free duration at the start's until its last
-        stage: ``hold_longest``, a free duration, and the start at its longest."""
-        return (_by_links(self.hold_longest, problem, False, True)
-                and problem.duration is None and start is not None
+        stage: :meth:`hold_rule` True, a free duration, and the start at its longest
+        ("both" is resolved by :meth:`hold_variants`)."""
+        return (self.hold_rule(problem) is True and problem.duration is None
+                and start is not None
                 and start.duration == problem.max_duration)
 
     def continues_in_limits(self, problem) -> bool:
@@ -989,7 +1013,15 @@ class Strategy:
                 f"{self._describe_budget()}"
                 f"the cheapest -> "
                 f"[{_stage_names(self.polish_path())}]"
-                f"{self._describe_scale(problem)}{self._describe_collocation(problem)}")
+                f"{self._describe_scale(problem)}{self._describe_collocation(problem)}"
+                f"{self._describe_hold(problem)}")
+
+    def _describe_hold(self, problem) -> str:
+        if len(self.hold_variants(problem)) > 1:
+            return ("; all of it twice, the longest starts' duration free and held until "
+                    "their last stage, the cheaper plan kept")
+        return ("; the longest starts' duration held until their last stage"
+                if problem.duration is None and self.hold_rule(problem) is True else "")
 
     def _describe_collocation(self, problem) -> str:
         if self.uses_acrobot_plant(problem):
@@ -1104,7 +1136,8 @@ times the iterations. At 4 links both cost 1.9 times the iterations for 1.7 % le
 QUICK = Strategy(seed_starts=6, s_windings=(), line_windings=(), shoulder_starts=0,
                  late_shoulders=(), late_elbows=(), continuations=QUICK_CONTINUATIONS,
                  local_rounds=ByLinks(two=2, more=0), rank_candidates=2, polish_candidates=1,
-                 pumping_starts=False, retry_rounds=1)
+                 pumping_starts=False, retry_rounds=1,
+                 hold_longest=ByLinks(two=False, more=True))
 """Fewer starts, fewer effort-limit continuations (``QUICK_CONTINUATIONS``), local search at 2
 links only, one retry round: a good plan sooner (or sooner told there is none), not always the
 best one (``--quick``). Measured (docs/benchmarks.md, stop 43): at 2 links its two rounds of
@@ -1112,7 +1145,9 @@ local search take the note's three rows and 12 of 16 random acrobots within 1 % 
 known (without them 2 of 3 and 6 of 16), in half to two thirds of the default's iterations;
 with 3 and 4 links its plans cost 1.6-2.1 times the default's (stop 44). No line winding: at
 seeds 0-3 it takes the 6 s row to its best known at two seeds and the free 2-6 s from it at
-one, in 8 % more iterations, the random acrobots as they were (stop 56)."""
+one, in 8 % more iterations, the random acrobots as they were (stop 56). A free duration is
+searched once, at 2 links not held (the default searches it both ways): held, its free 2-6 s
+ends at 1.113 at seed 0, free throughout at its best known at seeds 0-3 (stop 58)."""
 
 PLAIN = Strategy(use_seed=False, quadratic_cost=False, mesh_tolerance=None)
 """No strategy: stock ``DirectCollocation`` (its own ``AddRunningCost``), one solve at the

@@ -362,10 +362,8 @@ def plan_swingup(
             progress(f"strategy: {described}")
         given = problem
         with worker_pool(strategy, executor) as pool:
-            found = search(problem, strategy, refiner, pool, progress)
-            problem, answer, stages, optima, notes, passed = _polish(
-                problem, strategy, name, refiner, found, progress)
-        answer, missed = _rejected(problem, strategy, answer)
+            problem, answer, stages, optima, notes, passed, missed, rounds = _searched(
+                problem, strategy, name, refiner, pool, progress)
         if not answer.success and (missed or not optima):
             # knots that missed the model even meshed: a swing-up may need finer ones
             looked = _finer(problem) if missed else problem
@@ -378,12 +376,49 @@ def plan_swingup(
                 notes, passed, executor, progress)
         tolerance = strategy.mesh_tolerance
         notes += () if strategy.budget_s is None else (
-            f"the time budget of {strategy.budget_s:g} s ran {found.budget_rounds} round(s) of "
+            f"the time budget of {strategy.budget_s:g} s ran {rounds} round(s) of "
             f"new starts and hops: on another machine or under another load, another number "
             f"of rounds may fit and the plan may differ",)
     wall = time.perf_counter() - start
     return replace(_result(problem, name, seed_solver, answer, wall, stages, tolerance, optima,
                            notes=notes, strategy=described), least_effort=least)
+
+
+def _searched(problem, strategy, name, refiner, pool, progress):
+    """The search and its polish (:func:`_polish`), the plan judged by
+    ``Strategy.reject_miss`` (:func:`_rejected`), once per :meth:`Strategy.hold_variants`;
+    of two, the cheaper plan (:func:`_cheaper_hold`). Returns (the problem planned, answer,
+    every report, the optima, notes, the worst miss passed (see :func:`_polish`), whether
+    the plan was rejected, the time budget's rounds)."""
+    outcomes = []
+    for variant in strategy.hold_variants(problem):
+        found = search(problem, variant, refiner, pool, progress)
+        planned, answer, *rest, passed = _polish(problem, variant, name, refiner, found,
+                                                 progress)
+        answer, missed = _rejected(planned, variant, answer)
+        outcomes.append((planned, answer, *rest, passed, missed, found.budget_rounds))
+    return outcomes[0] if len(outcomes) == 1 else _cheaper_hold(*outcomes)
+
+
+def _cheaper_hold(free, held):
+    """``Strategy.hold_longest`` "both": of the plan whose longest starts went free
+    throughout and the one whose held their duration until their last stage, the cheaper
+    successful one (the first where neither succeeded); both searches' reports and optima
+    (the held one's ``found_by`` says so), the other's optima not chosen."""
+    wins = [o for o in (free, held) if o[1].success]
+    kept = min(wins, key=lambda o: o[1].cost) if wins else free
+    optima = sorted((dict(o, chosen=o.get("chosen", False) and outcome is kept,
+                          found_by=o["found_by"] + (", longest T held" if outcome is held
+                                                    else ""))
+                     for outcome in (free, held) for o in outcome[3]),
+                    key=lambda o: o["cost"])
+    planned = [f"{o[1].cost:.6g}" if o[1].success else "nothing" for o in (free, held)]
+    note = (f"the search ran twice (Strategy.hold_longest 'both'): with the duration free "
+            f"throughout it planned {planned[0]}, with the longest starts held at "
+            f"{kept[0].max_duration:g} s until their last stage {planned[1]}; the "
+            f"{'free' if kept is free else 'held'} search's plan is kept")
+    return (kept[0], kept[1], free[2] + held[2], tuple(optima), (*kept[4], note), *kept[5:7],
+            free[7] + held[7])
 
 
 def _least_effort_route(problem, looked, strategy, seed_solver, name, refiner, answer,

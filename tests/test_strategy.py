@@ -432,6 +432,67 @@ def test_each_lineage_descends_while_it_gets_cheaper(monkeypatch):
     assert followed.optima[0]["found_by"] == "start 2 warped -0.3 x 1 warped -0.3 x 1"
 
 
+FREE = SwingUpProblem(default_params(2), knots=41, duration=None, min_duration=2.0,
+                      max_duration=6.0)
+
+
+def _two_searches(monkeypatch, costs):
+    """``search`` and ``_polish`` scripted by the variant's ``hold_longest``: ``costs[held]``
+    is its plan's cost (None: it plans nothing), on knots that obey the model. Returns the
+    list of the variants searched."""
+    searched = []
+
+    def search(problem, strategy, refiner, pool, progress):
+        searched.append(strategy.hold_longest)
+        return strategy_module.SearchResult((), (), budget_rounds=1)
+
+    def polish(problem, strategy, name, refiner, found, progress):
+        cost, held = costs.get(strategy.hold_longest, 50.0), strategy.hold_longest is True
+        t = np.linspace(0.0, 6.0, 41)
+        report = StageReport("final", f"start {1 + held}", 41, "snopt", "plant",
+                             cost is not None, "scripted", cost or 1e9, 0.0, None, 0,
+                             (t, np.zeros((41, 4)), np.zeros((41, 1))))
+        optima = ({"cost": cost or 1e9, "found_by": f"start {1 + held}",
+                   "chosen": cost is not None},)
+        return problem, su._answer(report), (report,), optima, (), None
+
+    monkeypatch.setattr(su, "search", search)
+    monkeypatch.setattr(su, "_polish", polish)
+    monkeypatch.setattr(su, "knot_integration_errors", lambda params, t, x, u: np.full(
+        len(t) - 1, 1e-4))
+    return searched
+
+
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")  # scripted knots: no trajectory
+@pytest.mark.parametrize("costs", [{False: 38.0, True: 27.0}, {False: 27.0, True: 38.0},
+                                   {False: None, True: 38.0}])
+def test_a_free_duration_keeps_the_cheaper_plan_of_its_two_searches(monkeypatch, costs):
+    searched = _two_searches(monkeypatch, costs)
+    plan = plan_swingup(FREE, solver="snopt", strategy=Strategy(workers=1))
+    held = min((c, h) for h, c in costs.items() if c is not None)[1]
+    assert searched == [False, True]  # free throughout, then the longest held
+    assert plan.success and plan.cost == costs[held]
+    assert [o["cost"] for o in plan.optima] == sorted(c or 1e9 for c in costs.values())
+    assert [o["found_by"] for o in plan.optima if o["chosen"]] == [
+        "start 2, longest T held" if held else "start 1"]
+    assert len(plan.stages) == 2  # both searches' reports, counted in its work
+    planned = ["nothing" if c is None else f"{c:g}" for c in costs.values()]
+    assert any(f"planned {planned[0]}, with the longest starts held at 6 s until their last "
+               f"stage {planned[1]}; the {'held' if held else 'free'} search's plan is kept"
+               in n for n in plan.notes)
+
+
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")  # scripted knots: no trajectory
+def test_one_search_where_the_hold_is_one_way_or_the_duration_fixed(monkeypatch):
+    searched = _two_searches(monkeypatch, {False: 38.0, True: 27.0})
+    assert plan_swingup(FREE, solver="snopt", strategy=Strategy(
+        workers=1, hold_longest=True)).cost == 27.0
+    assert plan_swingup(FREE, solver="snopt", strategy=Strategy(
+        workers=1, hold_longest=False)).cost == 38.0
+    assert plan_swingup(PROBLEM, solver="snopt", strategy=Strategy(workers=1)).cost == 50.0
+    assert searched == [True, False, None]
+
+
 def test_a_free_duration_is_held_at_the_longest_until_the_last_stage(monkeypatch):
     free = SwingUpProblem(default_params(2), knots=41, duration=None, min_duration=2.0,
                           max_duration=6.0)
@@ -442,7 +503,28 @@ def test_a_free_duration_is_held_at_the_longest_until_the_last_stage(monkeypatch
     assert [s.hold_duration for s in held] == [True] * 3 + [False]  # 11, 21, 41; at the limit
     assert "T held" in _stage_name(held[0])
     assert not any(s.hold_duration for s in strategy.search_path(free, middle))
-    assert not any(s.hold_duration for s in Strategy().search_path(free, longest))
+    assert not any(s.hold_duration
+                   for s in Strategy(hold_longest=False).search_path(free, longest))
+    default = Strategy()  # 2 links: "both", one search each way; more: held
+    unheld, holding = default.hold_variants(free)
+    assert (default.hold_rule(free), unheld.hold_longest, holding.hold_longest) == (
+        "both", False, True)
+    assert not any(s.hold_duration for s in unheld.search_path(free, longest))
+    path = holding.search_path(free, longest)
+    assert [s.hold_duration for s in path] == [True] * (len(path) - 1) + [False]
+    assert default.hold_variants(PROBLEM) == (default,)  # a fixed duration: one search
+    assert strategy.hold_variants(free) == (strategy,)
+    assert [v.budget_s for v in Strategy(budget_s=10.0).hold_variants(free)] == [5.0, 5.0]
+    three = SwingUpProblem(default_params(3), duration=None, min_duration=2.0, max_duration=6.0)
+    assert default.hold_variants(three) == (default,)
+    assert default.holds_duration(three, Start(0, duration=6.0))
+    assert "all of it twice, the longest starts' duration free and held" in default.describe(
+        free)
+    assert "starts' duration held until their last stage" in default.describe(three)
+    assert "held" not in default.describe(PROBLEM)
+    for bad in ("yes", 1):
+        with pytest.raises(ProblemError, match="hold_longest must be None, True, False or"):
+            Strategy(hold_longest=bad)
     assert not any(s.hold_duration for s in strategy.search_path(PROBLEM, Start(0)))
     durations = []
 
