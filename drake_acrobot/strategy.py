@@ -304,9 +304,9 @@ class Strategy:
             usually wants the longest): True, False, or "both": the whole search and polish
             twice, without and with, the cheaper plan kept (a time budget shared between the
             two); None: "both" for 2 links, True for more. Measured (docs/benchmarks.md, stop
-            58): at 2 links, on the note's free 2-6 s at seeds 0-3 and 10 random acrobots
+            58): at 2 links, on the note's free 2-6 s at seeds 0-3 and 11 random acrobots
             free in 2-6 s, each way alone misses 1 % of the better of the two on 3-4 of those
-            14 plans, neither on the same ones.
+            15 plans, never on the same ones.
         mesh_tolerance, rank_mesh_rounds, mesh_rounds: the :class:`Mesh` stages (rad and
             rad/s): every path ends with ``rank_mesh_rounds`` moves of its knots, enough for
             optima to compare by what their knots are worth (a uniform grid under-resolves

@@ -397,16 +397,22 @@ def _searched(problem, strategy, name, refiner, pool, progress):
                                                  progress)
         answer, missed = _rejected(planned, variant, answer)
         outcomes.append((planned, answer, *rest, passed, missed, found.budget_rounds))
-    return outcomes[0] if len(outcomes) == 1 else _cheaper_hold(*outcomes)
+    return outcomes[0] if len(outcomes) == 1 else _cheaper_hold(strategy, *outcomes)
 
 
-def _cheaper_hold(free, held):
+def _cheaper_hold(strategy, free, held):
     """``Strategy.hold_longest`` "both": of the plan whose longest starts went free
     throughout and the one whose held their duration until their last stage, the cheaper
-    successful one (the first where neither succeeded); both searches' reports and optima
-    (the held one's ``found_by`` says so), the other's optima not chosen."""
+    successful one, one whose knots meet the mesh tolerance before one whose miss it (the
+    first where neither succeeded); both searches' reports and optima (the held one's
+    ``found_by`` says so), the other's optima not chosen."""
+    def rank(outcome) -> tuple:
+        planned, answer = outcome[:2]
+        meets = strategy.mesh_tolerance is None or _obeys(planned, answer, strategy)
+        return (not meets, answer.cost)
+
     wins = [o for o in (free, held) if o[1].success]
-    kept = min(wins, key=lambda o: o[1].cost) if wins else free
+    kept = min(wins, key=rank) if wins else free
     optima = sorted((dict(o, chosen=o.get("chosen", False) and outcome is kept,
                           found_by=o["found_by"] + (", longest T held" if outcome is held
                                                     else ""))

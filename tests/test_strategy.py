@@ -436,10 +436,11 @@ FREE = SwingUpProblem(default_params(2), knots=41, duration=None, min_duration=2
                       max_duration=6.0)
 
 
-def _two_searches(monkeypatch, costs):
+def _two_searches(monkeypatch, costs, misses=None):
     """``search`` and ``_polish`` scripted by the variant's ``hold_longest``: ``costs[held]``
-    is its plan's cost (None: it plans nothing), on knots that obey the model. Returns the
-    list of the variants searched."""
+    is its plan's cost (None: it plans nothing), on knots that obey the model (``misses``:
+    {cost: worst segment error} of those that do not). Returns the list of the variants
+    searched."""
     searched = []
 
     def search(problem, strategy, refiner, pool, progress):
@@ -451,7 +452,7 @@ def _two_searches(monkeypatch, costs):
         t = np.linspace(0.0, 6.0, 41)
         report = StageReport("final", f"start {1 + held}", 41, "snopt", "plant",
                              cost is not None, "scripted", cost or 1e9, 0.0, None, 0,
-                             (t, np.zeros((41, 4)), np.zeros((41, 1))))
+                             (t, np.full((41, 4), cost or 0.0), np.zeros((41, 1))))
         optima = ({"cost": cost or 1e9, "found_by": f"start {1 + held}",
                    "chosen": cost is not None},)
         return problem, su._answer(report), (report,), optima, (), None
@@ -459,7 +460,7 @@ def _two_searches(monkeypatch, costs):
     monkeypatch.setattr(su, "search", search)
     monkeypatch.setattr(su, "_polish", polish)
     monkeypatch.setattr(su, "knot_integration_errors", lambda params, t, x, u: np.full(
-        len(t) - 1, 1e-4))
+        len(t) - 1, (misses or {}).get(x[0, 0], 1e-4)))
     return searched
 
 
@@ -480,6 +481,13 @@ def test_a_free_duration_keeps_the_cheaper_plan_of_its_two_searches(monkeypatch,
     assert any(f"planned {planned[0]}, with the longest starts held at 6 s until their last "
                f"stage {planned[1]}; the {'held' if held else 'free'} search's plan is kept"
                in n for n in plan.notes)
+
+
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")  # scripted knots: no trajectory
+def test_of_two_free_duration_plans_one_whose_knots_miss_the_tolerance_loses(monkeypatch):
+    _two_searches(monkeypatch, {False: 27.0, True: 38.0}, misses={27.0: 0.05})
+    plan = plan_swingup(FREE, solver="snopt", strategy=Strategy(workers=1))
+    assert plan.success and plan.cost == 38.0 and plan.knots_meet_tolerance
 
 
 @pytest.mark.filterwarnings("ignore::RuntimeWarning")  # scripted knots: no trajectory
