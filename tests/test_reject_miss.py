@@ -39,7 +39,10 @@ def _at_rest() -> np.ndarray:
 def test_knots_that_obey_the_model_are_kept():
     answer = su._answer(_report(_at_rest()))
     kept, rejected = su._rejected(PROBLEM, Strategy(), answer)
-    assert kept is answer and not rejected
+    assert not rejected and kept.success and kept.status == answer.status
+    assert all(a is b for a, b in zip((kept.t, kept.x, kept.u), (answer.t, answer.x, answer.u),
+                                      strict=True))  # the same knots...
+    assert np.max(kept.segment_errors) < 1e-9  # ...and what they were measured to miss
 
 
 def test_knots_that_miss_by_more_than_the_bound_fail_and_say_by_how_much():
