@@ -1299,10 +1299,21 @@ def with_free_duration(problem, free: tuple[float, float] | None):
 
 
 def with_duration(problem, duration: float):
-    """``problem`` with a free duration held at ``duration`` s (a fixed one as it is)."""
+    """``problem`` with a free duration held at ``duration`` s (a fixed one as it is); its
+    ``duration_weight`` goes, a constant there (:func:`priced_as` puts it back)."""
     if problem.duration is not None:
         return problem
-    return replace(problem, duration=duration, min_duration=None, max_duration=None)
+    return replace(problem, duration=duration, min_duration=None, max_duration=None,
+                   duration_weight=0.0)
+
+
+def priced_as(problem, report: StageReport) -> StageReport:
+    """A report of a stage solved with ``problem``'s free duration held
+    (:func:`with_duration`), its cost the objective ``problem`` gives its knots (with the
+    duration's weight), so that it compares with the others."""
+    if problem.duration is not None or not problem.duration_weight or not report.success:
+        return report
+    return replace(report, cost=objective(problem, report.samples[0], report.samples[2]))
 
 
 def _seed(problem, start: Start, stage: Seed, strategy: Strategy, label):
@@ -1317,18 +1328,18 @@ def _seed(problem, start: Start, stage: Seed, strategy: Strategy, label):
     cap = stage.max_iterations or strategy.seed_iterations_for(problem)
     problem = with_free_duration(with_effort_scale(problem, stage.effort_scale),
                                  stage.free_duration)
-    if stage.hold_duration:
-        problem = with_duration(problem, start.duration or problem.nominal_duration)
-    return _solve(problem, stage.knots, guess, stage.solver, cap, stage.tolerance,
-                  "seed", label, input_factor=strategy.input_scale_for(problem),
-                  collocation=strategy.collocation)
+    held = (with_duration(problem, start.duration or problem.nominal_duration)
+            if stage.hold_duration else problem)
+    return priced_as(problem, _solve(held, stage.knots, guess, stage.solver, cap,
+                                     stage.tolerance, "seed", label,
+                                     input_factor=strategy.input_scale_for(held),
+                                     collocation=strategy.collocation))
 
 
 def _refine(problem, samples, warp, stage: Refine, strategy: Strategy, refiner, label):
     problem = with_free_duration(with_effort_scale(problem, stage.effort_scale),
                                  stage.free_duration)
-    if stage.hold_duration:
-        problem = with_duration(problem, float(samples[0][-1]))
+    held = with_duration(problem, float(samples[0][-1])) if stage.hold_duration else problem
     knots = stage.knots or problem.knots
     if isinstance(warp, Hop):
         guess = hopped_guess(problem.params, samples, warp, strategy.seed)
@@ -1337,9 +1348,10 @@ def _refine(problem, samples, warp, stage: Refine, strategy: Strategy, refiner, 
     else:
         guess = hermite_trajectories(problem.params, *samples)
     cap = stage.max_iterations or strategy.refine_iterations_for(knots)
-    return _solve(problem, knots, guess, stage.solver or refiner, cap, stage.tolerance,
-                  "refine", label, input_factor=strategy.input_scale_for(problem),
-                  collocation=strategy.collocation)
+    return priced_as(problem, _solve(held, knots, guess, stage.solver or refiner, cap,
+                                     stage.tolerance, "refine", label,
+                                     input_factor=strategy.input_scale_for(held),
+                                     collocation=strategy.collocation))
 
 
 def _mesh(problem, samples, stage: Mesh, strategy: Strategy, label):
@@ -1430,14 +1442,13 @@ def _final(problem, samples, stage: Final, strategy: Strategy, solver, label):
     t = np.asarray(samples[0], dtype=float)
     steps = np.diff(t)
     times = None if np.allclose(steps, steps[0], rtol=1e-9, atol=0) else t
-    if times is not None:
-        problem = with_duration(problem, float(times[-1]))
+    held = problem if times is None else with_duration(problem, float(times[-1]))
     x_traj, u_traj = hermite_trajectories(problem.params, *samples)
-    solution = solve_on_plant(problem, stage.solver or solver, x_traj, u_traj, stage="final",
+    solution = solve_on_plant(held, stage.solver or solver, x_traj, u_traj, stage="final",
                               times=times, max_iterations=stage.max_iterations,
                               tolerance=stage.tolerance, warm_start=True,
                               quadratic_cost=strategy.quadratic_cost, origin=label)
-    return solution.report
+    return priced_as(problem, solution.report)
 
 
 # ---------------------------------------------------------------------------- many paths

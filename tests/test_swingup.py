@@ -195,6 +195,23 @@ def test_free_duration_stays_in_bounds():
     assert np.allclose(np.diff(plan.t), plan.t[1] - plan.t[0])
 
 
+def test_a_weighted_free_duration_is_planned_and_priced_where_stages_hold_it():
+    # the mesh and the held starts solve at a fixed duration, where the weight is a constant:
+    # it is left out there (a ProblemError before) and put back in each stage's cost
+    from drake_acrobot.accuracy import effort_integral
+
+    problem = SwingUpProblem(default_params(2), knots=21, duration=None, min_duration=3.0,
+                             max_duration=5.0, duration_weight=1.0)
+    plan = plan_swingup(problem, solver="snopt", strategy=replace(
+        FAST, mesh_tolerance=0.05, mesh_rounds=2, rank_mesh_rounds=1, hold_longest=True))
+    assert plan.success, plan.status
+    assert 3.0 - 1e-6 <= plan.duration_s <= 5.0 + 1e-6
+    assert plan.cost == pytest.approx(plan.effort + plan.duration_s, rel=1e-6)
+    held = [r for r in plan.stages if r.success and r.knots == 21 and r.stage != "mesh"]
+    assert held and all(r.cost == pytest.approx(
+        effort_integral(r.samples[0], r.samples[2]) + r.samples[0][-1], rel=1e-9) for r in held)
+
+
 def _bounds_on(prog, variables):
     """(lower, upper) bounds that ``prog``'s bounding boxes put on each of ``variables``."""
     ids = {v.get_id(): i for i, v in enumerate(variables)}
