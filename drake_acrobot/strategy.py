@@ -1307,11 +1307,11 @@ def with_duration(problem, duration: float):
                    duration_weight=0.0)
 
 
-def priced_as(problem, report: StageReport) -> StageReport:
-    """A report of a stage solved with ``problem``'s free duration held
-    (:func:`with_duration`), its cost the objective ``problem`` gives its knots (with the
-    duration's weight), so that it compares with the others."""
-    if problem.duration is not None or not problem.duration_weight or not report.success:
+def priced_as(problem, held, report: StageReport) -> StageReport:
+    """A report of a stage solved on ``held`` (``problem`` or, its free duration held,
+    :func:`with_duration`'s), its cost where held the objective ``problem`` gives its knots
+    (with the duration's weight), so that it compares with the others."""
+    if held is problem or not problem.duration_weight or not report.success:
         return report
     return replace(report, cost=objective(problem, report.samples[0], report.samples[2]))
 
@@ -1330,10 +1330,10 @@ def _seed(problem, start: Start, stage: Seed, strategy: Strategy, label):
                                  stage.free_duration)
     held = (with_duration(problem, start.duration or problem.nominal_duration)
             if stage.hold_duration else problem)
-    return priced_as(problem, _solve(held, stage.knots, guess, stage.solver, cap,
-                                     stage.tolerance, "seed", label,
-                                     input_factor=strategy.input_scale_for(held),
-                                     collocation=strategy.collocation))
+    return priced_as(problem, held, _solve(held, stage.knots, guess, stage.solver, cap,
+                                           stage.tolerance, "seed", label,
+                                           input_factor=strategy.input_scale_for(held),
+                                           collocation=strategy.collocation))
 
 
 def _refine(problem, samples, warp, stage: Refine, strategy: Strategy, refiner, label):
@@ -1348,10 +1348,10 @@ def _refine(problem, samples, warp, stage: Refine, strategy: Strategy, refiner, 
     else:
         guess = hermite_trajectories(problem.params, *samples)
     cap = stage.max_iterations or strategy.refine_iterations_for(knots)
-    return priced_as(problem, _solve(held, knots, guess, stage.solver or refiner, cap,
-                                     stage.tolerance, "refine", label,
-                                     input_factor=strategy.input_scale_for(held),
-                                     collocation=strategy.collocation))
+    return priced_as(problem, held, _solve(held, knots, guess, stage.solver or refiner, cap,
+                                           stage.tolerance, "refine", label,
+                                           input_factor=strategy.input_scale_for(held),
+                                           collocation=strategy.collocation))
 
 
 def _mesh(problem, samples, stage: Mesh, strategy: Strategy, label):
@@ -1448,7 +1448,7 @@ def _final(problem, samples, stage: Final, strategy: Strategy, solver, label):
                               times=times, max_iterations=stage.max_iterations,
                               tolerance=stage.tolerance, warm_start=True,
                               quadratic_cost=strategy.quadratic_cost, origin=label)
-    return priced_as(problem, solution.report)
+    return priced_as(problem, held, solution.report)
 
 
 # ---------------------------------------------------------------------------- many paths
