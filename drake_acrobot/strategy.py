@@ -670,10 +670,11 @@ class Strategy:
         return self.starts_for(problem) + round_ * self.retry_starts + pumped
 
     def follows_lineages(self, problem) -> bool:
-        """``local_lineages``, or by default for more than two links (with the pumping
-        starts: 3 links, 4 s, their optima crowd out the start whose retimings descend to
-        the default's 56.45 otherwise)."""
-        return _by_links(self.local_lineages, problem, False, True)
+        """``local_lineages``, or by default True (with the pumping starts: 3 links, 4 s, their
+        optima crowd out the start whose retimings descend to the default's 56.45 otherwise;
+        2 links, random 20: a start whose first optimum is 1.6 times the cheapest retimes to
+        its best known, crowded out at seeds 1-2 otherwise; docs/benchmarks.md, stop 59)."""
+        return _by_links(self.local_lineages, problem, True, True)
 
     def rank_candidates_for(self, problem) -> int:
         """``rank_candidates``, or by default 4 for 2 links and 8 for more (measured, 4 links,
@@ -682,9 +683,10 @@ class Strategy:
         return _by_links(self.rank_candidates, problem, 4, 8)
 
     def local_optima_for(self, problem) -> int:
-        """``local_optima``, or by default 2 for 2 links and 3 for more (the pumping starts'
-        two lineages and the one a perturbed start descends from)."""
-        return _by_links(self.local_optima, problem, 2, 3)
+        """``local_optima``, or by default 3 (more links: the pumping starts' two lineages and
+        the one a perturbed start descends from; 2 links: since stop 59, with
+        :meth:`follows_lineages`)."""
+        return _by_links(self.local_optima, problem, 3, 3)
 
     def triage_for(self, problem) -> int:
         """``triage``, or by default 4 for 2 links and 8 for more (the places of the ranking
@@ -1136,7 +1138,7 @@ times the iterations. At 4 links both cost 1.9 times the iterations for 1.7 % le
 QUICK = Strategy(seed_starts=6, s_windings=(), line_windings=(), shoulder_starts=0,
                  late_shoulders=(), late_elbows=(), continuations=QUICK_CONTINUATIONS,
                  local_rounds=ByLinks(two=2, more=0), rank_candidates=2, polish_candidates=1,
-                 pumping_starts=False, retry_rounds=1,
+                 local_optima=2, local_lineages=False, pumping_starts=False, retry_rounds=1,
                  hold_longest=ByLinks(two=False, more=True))
 """Fewer starts, fewer effort-limit continuations (``QUICK_CONTINUATIONS``), local search at 2
 links only, one retry round: a good plan sooner (or sooner told there is none), not always the
@@ -1147,7 +1149,9 @@ with 3 and 4 links its plans cost 1.6-2.1 times the default's (stop 44). No line
 seeds 0-3 it takes the 6 s row to its best known at two seeds and the free 2-6 s from it at
 one, in 8 % more iterations, the random acrobots as they were (stop 56). A free duration is
 searched once, at 2 links not held (the default searches it both ways): held, its free 2-6 s
-ends at 1.113 at seed 0, free throughout at its best known at seeds 0-3 (stop 58)."""
+ends at 1.113 at seed 0, free throughout at its best known at seeds 0-3 (stop 58). Its local
+search retimes the 2 cheapest optima, not one per start (the default's rule at 2 links before
+stop 59, with which it was measured)."""
 
 PLAIN = Strategy(use_seed=False, quadratic_cost=False, mesh_tolerance=None)
 """No strategy: stock ``DirectCollocation`` (its own ``AddRunningCost``), one solve at the

@@ -352,8 +352,8 @@ def test_local_search_retimes_the_cheapest_and_keeps_a_cheaper_find(monkeypatch)
 
     script = Script(monkeypatch, rule)
     plan = plan_swingup(PROBLEM, solver="snopt", strategy=Strategy(
-        seed_starts=3, local_rounds=3, local_optima=2, warps=((-0.3, 1), (0.3, 1)),
-        **SCRIPTED))
+        seed_starts=3, local_rounds=3, local_optima=2, local_lineages=False,
+        warps=((-0.3, 1), (0.3, 1)), **SCRIPTED))
     warped = [c[0] for c in script.calls if "warped" in c[0] and c[1] == "refine"]
     round1 = ["start 1 warped -0.3 x 1", "start 1 warped +0.3 x 1",
               "start 2 warped -0.3 x 1", "start 2 warped +0.3 x 1"]
@@ -430,6 +430,27 @@ def test_each_lineage_descends_while_it_gets_cheaper(monkeypatch):
     followed = plan(True)
     assert followed.cost == 50.0
     assert followed.optima[0]["found_by"] == "start 2 warped -0.3 x 1 warped -0.3 x 1"
+
+
+def test_by_default_a_dear_third_start_is_retimed_too(monkeypatch):
+    # random 20 at seeds 1-2 (docs/benchmarks.md, stop 59): the start whose retimings descend
+    # to the best known is only the third cheapest; the two cheapest alone never reach it
+    table = {1: full_path(60.0), 2: full_path(61.0), 3: full_path(100.0)}
+
+    def rule(label, stage, knots, limited):
+        if "warped" in label:
+            return 50.0 if label.startswith("start 3 warped") else 99.0
+        return by_start(table)(label, stage, knots, limited)
+
+    def plan(**settings):
+        Script(monkeypatch, rule)
+        return plan_swingup(PROBLEM, solver="snopt", strategy=Strategy(
+            seed_starts=3, warps=((-0.3, 1), (0.3, 1)), **settings, **SCRIPTED))
+
+    assert plan(local_optima=2, local_lineages=False).cost == 60.0  # the rule before stop 59
+    followed = plan()
+    assert followed.cost == 50.0
+    assert followed.optima[0]["found_by"].startswith("start 3 warped")
 
 
 FREE = SwingUpProblem(default_params(2), knots=41, duration=None, min_duration=2.0,
@@ -849,12 +870,13 @@ def test_longer_chains_wind_every_further_elbow_both_ways():
     assert strategy.starts_for(SwingUpProblem(default_params(4), knots=41)) == 18 + 16
     assert Strategy(seed_starts=3, pumping_starts=False).starts_for(three) == 8
     assert Strategy(pumping_starts=True).starts_for(PROBLEM) == 15 + 8
-    # more links also rank more, retime one optimum from each of three starts
+    # every chain retimes one optimum from each of three starts, more links also rank more;
+    # the quick strategy retimes the two cheapest (at 2 links; it has no local search beyond)
     assert [(s.rank_candidates_for(p), s.local_optima_for(p), s.follows_lineages(p))
             for s in (strategy, Strategy(rank_candidates=5, local_optima=1,
-                                         local_lineages=False))
-            for p in (PROBLEM, three)] == [(4, 2, False), (8, 3, True), (5, 1, False),
-                                           (5, 1, False)]
+                                         local_lineages=False), QUICK)
+            for p in (PROBLEM, three)] == [(4, 3, True), (8, 3, True), (5, 1, False),
+                                           (5, 1, False), (2, 2, False), (2, 2, False)]
     # three effort-limit continuations for 2 links, the first only for more
     assert strategy.continuations_for(PROBLEM) == ((None, 1.0), (2.0, 1.0), (3.0, 1.0))
     assert strategy.continuations_for(three) == ((None, 1.0),)
