@@ -6,12 +6,12 @@ single guess they often end infeasible or in an optimum several times too expens
 strategy, every step of it data (:mod:`drake_acrobot.stages`):
 
 1. *search*: every :class:`Start` (the straight line and smooth perturbations of it, some
-   turning the elbow a revolution out and back; with more than two links also energy-pumping
-   rollouts, :mod:`drake_acrobot.pumping`) runs the path
+   turning the elbow a revolution out and back, and energy-pumping rollouts,
+   :mod:`drake_acrobot.pumping`) runs the path
    ``Seed(11 knots, IPOPT) -> Refine(21) -> ... -> Refine(the problem's knots)`` once per
    effort-limit continuation (:meth:`Strategy.continuations_for`: for 2 links from no limit,
-   from 2x and from 3x the limits, each down to the chain's own; for more from no limit),
-   each solve on
+   from 2x and from 3x the limits, each down to the chain's own, the pumping rollouts from no
+   limit only; for more from no limit), each solve on
    :mod:`drake_acrobot.transcription` warm-started from the last. Paths are independent
    tasks for an executor: a process pool by default, any ``concurrent.futures.Executor`` the
    caller passes (a Dask client's runs them on a cluster). The first round runs in two
@@ -20,8 +20,7 @@ strategy, every step of it data (:mod:`drake_acrobot.stages`):
    completes, rounds of more starts run (``Strategy.retry_rounds``, until one completes a
    path), with a longer seed
    budget, every start also solved at the chain's own effort limits from the seed on (the
-   step from an unlimited optimum down to a tight limit is what fails most); the first
-   retry round also starts from the pumping rollouts where the first round had none.
+   step from an unlimited optimum down to a tight limit is what fails most).
    Optionally (``Strategy.direct_starts``, off by default) the first round also solves
    perturbed straight lines at once on the problem's grid at the limits, as an expert's
    multi-start does; they are ranked and retimed apart, so they add optima without taking
@@ -220,9 +219,10 @@ class Strategy:
             first elbow's windings alone ended at 104.1).
         pumping_starts: the first round also starts from energy-pumping rollouts
             (:func:`drake_acrobot.pumping.pumping_family`), each without and with the last
-            elbow a revolution out and back (:meth:`starts`); None: :meth:`pumps`, and
-            where they are not in the first round, in the first retry round
-            (:meth:`retry_pumps`).
+            elbow a revolution out and back (:meth:`starts`); None: :meth:`pumps`.
+        pumping_continuations: the pumping starts run only the first this many effort-limit
+            continuations (a :class:`ByLinks`: per chain length); None:
+            :meth:`pumping_continuations_for`.
         direct_starts: the first round also solves this many perturbed straight lines
             (three sine modes per angle, drawn from a stream of their own) at once on the
             problem's grid at the chain's limits, as an expert's multi-start does (one Seed
@@ -410,6 +410,7 @@ class Strategy:
     late_shoulders: tuple[float, ...] | ByLinks | None = None
     late_elbows: tuple[tuple[float, float], ...] | ByLinks | None = None
     pumping_starts: bool | None = None
+    pumping_continuations: int | ByLinks | None = None
     direct_starts: int = 0
     seed: int = 0
     seed_max_iterations: int | None = None
@@ -480,6 +481,10 @@ class Strategy:
                    for v in _members(value)):
                 raise ProblemError(f"Strategy.{name} must be None or an integer >= 0 (a "
                                    f"ByLinks: each), got {value!r}")
+        if any(v is not None and (isinstance(v, bool) or not isinstance(v, int) or v < 1)
+               for v in _members(self.pumping_continuations)):
+            raise ProblemError(f"Strategy.pumping_continuations must be None or an integer "
+                               f">= 1 (a ByLinks: each), got {self.pumping_continuations!r}")
         if self.mesh_tolerance is not None and not (
                 isinstance(self.mesh_tolerance, int | float)
                 and math.isfinite(self.mesh_tolerance) and self.mesh_tolerance > 0):
@@ -643,31 +648,27 @@ class Strategy:
         return [line, others] if self.least_effort_families and others else [line]
 
     def pumps(self, problem) -> bool:
-        """``pumping_starts``, or by default for more than two links. Measured
-        (docs/benchmarks.md): 3 links, 6 s, the pumping starts' optima descend to 39.9 where
-        the default's other starts end at 65.9 (stop 27); 2 links, they take random acrobots
-        9 and 19 to their best known but random 20 out of its (1.116), in twice the time
-        (24 paths more; stop 33): there they run in the retry (:meth:`retry_pumps`)."""
-        return _by_links(self.pumping_starts, problem, False, True)
+        """``pumping_starts``, by default True. Measured (docs/benchmarks.md): 3 links, 6 s,
+        the pumping starts' optima descend to 39.9 where the default's other starts end at
+        65.9 (stop 27); 2 links, random acrobot 11 at seed 3 reaches its best known (35.291,
+        was 1.073: no perturbed line of that draw swings as its optimum does) by a pumping
+        start, from no limit only (:meth:`pumping_continuations_for`; stop 60)."""
+        return True if self.pumping_starts is None else self.pumping_starts
 
-    def retry_pumps(self, problem) -> bool:
-        """Whether the first retry round (no start of the first round completed) also starts
-        from the pumping rollouts: by default (``pumping_starts`` None) where the first round
-        has none. A pumping rollout keeps within the effort limits, and the paths that fail
-        are those whose step down to a tight limit fails. Measured (docs/benchmarks.md,
-        stop 33): 2 links, random acrobot 19 reaches its best known 118.64 by one (every
-        first-round path fails at its 8.9 N*m); in the first round they would double a
-        2-link plan's time and cost random acrobot 20 its basin (1.116)."""
-        return self.pumping_starts is None and not self.pumps(problem)
+    def pumping_continuations_for(self, problem) -> int:
+        """How many of :meth:`continuations_for` the pumping starts run (the first ones):
+        ``pumping_continuations``, or by default the first only at 2 links (a rollout keeps
+        within the effort limits by construction; every continuation cost 1.28 times the
+        iterations of the random table at 2 links, the first alone about none more: stop
+        60), every one with more links."""
+        every = len(self.continuations_for(problem))
+        return min(every, _by_links(self.pumping_continuations, problem, 1, every))
 
     def retry_first(self, problem, round_: int) -> int:
         """The number of retry round ``round_``'s first new start (0-based; ``round_`` =
         the rounds run: the first start after them): after the first round's starts and
-        the earlier rounds', the first round's pumping starts (:meth:`retry_pumps`) among
-        them."""
-        pumped = len(self.pumping_family(problem)) if round_ > 0 and \
-            self.retry_pumps(problem) else 0
-        return self.starts_for(problem) + round_ * self.retry_starts + pumped
+        the earlier rounds'."""
+        return self.starts_for(problem) + round_ * self.retry_starts
 
     def follows_lineages(self, problem) -> bool:
         """``local_lineages``, or by default True (with the pumping starts: 3 links, 4 s, their
@@ -846,12 +847,25 @@ class Strategy:
 
     def with_continuations(self, problem, starts: Sequence[Start]) -> list[Start]:
         """Every start once per ``continuations`` entry (the first's as they are, the others'
-        with their own), where those paths differ: a chain with effort limits and no declared
-        ``path``; else the starts themselves."""
+        with their own; a pumping start only up to :meth:`pumping_continuations_for`), where
+        those paths differ: a chain with effort limits and no declared ``path``; else the
+        starts themselves."""
         if not self.continues_in_limits(problem):
             return list(starts)
+        pumped = self.pumping_continuations_for(problem)
         return [s if k == 0 else replace(s, continuation=c)
-                for k, c in enumerate(self.continuations_for(problem)) for s in starts]
+                for k, c in enumerate(self.continuations_for(problem)) for s in starts
+                if s.pump is None or k < pumped]
+
+    def skipped_pumping_paths(self, problem, starts: Sequence[Start]) -> list[Start]:
+        """The pumping starts among ``starts`` in the continuations :meth:`with_continuations`
+        left out (:meth:`pumping_continuations_for`): the first retry round runs them."""
+        if not self.continues_in_limits(problem):
+            return []
+        pumped = self.pumping_continuations_for(problem)
+        return [replace(s, continuation=c)
+                for k, c in enumerate(self.continuations_for(problem)) if k >= pumped
+                for s in starts if s.pump is not None]
 
     def rank_path(self) -> tuple:
         """What a promising optimum goes through before optima are compared: the ranking mesh
@@ -1001,6 +1015,10 @@ class Strategy:
         """The strategy as the data it is, for the log."""
         paths = len(self.with_continuations(problem, [Start(0)]))
         limits = f" x {paths} effort-limit continuations" if paths > 1 else ""
+        laws = self.pumping_laws(problem)
+        pumped = len(self.with_continuations(problem, [Start(0, pump=laws[0])])) if laws else 0
+        if laws and pumped < paths:
+            limits += f" (the {len(laws)} pumping starts x {pumped})"
         return (f"{self.starts_for(problem)} starts{limits} x "
                 f"[{_stage_names(self.search_path(problem))}]{self._describe_triage(problem)}; "
                 f"{self._describe_direct(problem)}the "
@@ -1643,8 +1661,14 @@ def search(problem, strategy: Strategy, refiner: str, pool: Executor,
     starts = strategy.starts(problem, 0, strategy.starts_for(problem))
     paths = strategy.with_continuations(problem, starts)
     first_round = paths + strategy.direct()
+    # a pumping start that ran fewer continuations than the others spares neither the
+    # triage's next paths nor the retry: where only such paths complete, the search is as
+    # thin as one without them
+    skipped = strategy.skipped_pumping_paths(problem, starts)
+    partial = {s.label for s in paths if s.pump is not None} if skipped else set()
     complete = take([s.label for s in first_round],
-                    _triaged(problem, strategy, refiner, pool, first_round, say))
+                    _triaged(problem, strategy, refiner, pool, first_round, say, partial))
+    complete = [c for c in complete if c.label not in partial]
     retries = 0
     while not complete and strategy.retry_starts > 0 and retries < strategy.retry_rounds:
         first = retries == 0  # it also re-runs the first round's capped seeds and starts
@@ -1724,11 +1748,12 @@ def search(problem, strategy: Strategy, refiner: str, pool: Executor,
 
 
 def _triaged(problem, strategy: Strategy, refiner: str, pool: Executor,
-             starts: Sequence[Start], say) -> list[tuple[StageReport, ...]]:
+             starts: Sequence[Start], say, partial=frozenset()) -> list[tuple[StageReport, ...]]:
     """Every start's path (:meth:`Strategy.split_path`): the first halves, then the second
     halves of the :meth:`Strategy.triage_for` cheapest first halves of each effort-limit
-    continuation, and of the next as many while none completes. Returns each start's
-    reports, in order (a path not carried on ends with its first half)."""
+    continuation, and of the next as many while none completes (none labelled in
+    ``partial``). Returns each start's reports, in order (a path not carried on ends with
+    its first half)."""
     halves = [strategy.split_path(problem, s) for s in starts]
     results = run_tasks(pool, [(problem, s, head, strategy, refiner, None)
                                for s, (head, _) in zip(starts, halves, strict=True)], say)
@@ -1749,7 +1774,8 @@ def _triaged(problem, strategy: Strategy, refiner: str, pool: Executor,
                                   halves[k][1], strategy, refiner, None) for k in batch], say)
         for k, tail in zip(batch, tails, strict=True):
             results[k] = results[k] + tail
-        if any(_complete(results[k], problem.knots) for k in batch):
+        if any(_complete(results[k], problem.knots) and starts[k].label not in partial
+               for k in batch):
             break
     return results
 
@@ -1762,26 +1788,25 @@ def _now() -> float:
 def _retry(problem, strategy: Strategy, refiner: str, run, round_: int, earlier, capped,
            say) -> list:
     """Retry round ``round_`` (0-based): ``retry_starts`` new starts (those after the first
-    round's and the earlier retries'; in the first, with :meth:`Strategy.retry_pumps`, the
-    pumping starts too), ``capped`` (paths whose seed hit its cap) again, and with
+    round's and the earlier retries'; in the first, also the pumping starts of ``earlier`` in
+    the continuations the first round left out: :meth:`Strategy.skipped_pumping_paths`),
+    ``capped`` (paths whose seed hit its cap) again, and with
     :meth:`Strategy.retries_at_limits` the new starts and ``earlier`` ones at the chain's own
     limits, every seed with ``RETRY_SEED_FACTOR`` times the cap; returns the complete paths."""
     retry = replace(strategy, seed_max_iterations=math.ceil(
         RETRY_SEED_FACTOR * strategy.seed_iterations_for(problem)))
     first = strategy.retry_first(problem, round_)
     new = retry.starts(problem, first, strategy.retry_starts)
-    pumps = (retry.pumping_starts_at(problem, first + len(new))
-             if round_ == 0 and strategy.retry_pumps(problem) else [])
     at_limits = strategy.retries_at_limits(problem)
-    more = [replace(s, retry=True)  # the pumping starts as in a first round: every continuation
-            for s in [*capped, *new, *strategy.with_continuations(problem, pumps)]]
+    pumps = strategy.skipped_pumping_paths(problem, earlier) if round_ == 0 else []
+    more = [replace(s, retry=True) for s in [*capped, *new, *pumps]]
     if at_limits:
-        more += [replace(s, retry=True, at_limits=True) for s in [*earlier, *new, *pumps]]
+        more += [replace(s, retry=True, at_limits=True) for s in [*earlier, *new]]
     if say is not None:
         say(f"no start reached {problem.knots} knots; retry round {round_ + 1} of "
             f"{strategy.retry_rounds}: {len(more)} more paths ({len(capped)} capped seeds "
-            f"again, starts {first + 1}-{first + len(new) + len(pumps)}"
-            f"{f' ({len(pumps)} pumping)' if pumps else ''}"
+            f"again, starts {first + 1}-{first + len(new)}"
+            f"{f', {len(pumps)} pumping paths' if pumps else ''}"
             f"{', and those at the effort limits' if at_limits else ''}) "
             f"with seeds capped at {retry.seed_iterations_for(problem)} iterations")
     return run([(problem, s, retry.search_path(problem, s), retry, refiner, None)

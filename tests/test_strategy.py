@@ -186,38 +186,85 @@ def test_the_retry_also_solves_every_start_at_the_effort_limits(monkeypatch):
     assert plan.success and plan.optima[0]["found_by"] == "start 2, at the limits (retry)"
 
 
-def test_the_first_retry_round_also_starts_from_the_pumping_rollouts_where_none_did(
+PUMPED = [f"start {3 + k}, pumping {sign}, upright from {blend} T{turn}"  # seed_starts=2
+          for k, (sign, blend, turn) in enumerate(
+              (sign, blend, turn) for sign in ("+1", "-1") for blend in ("0.5", "0.75")
+              for turn in ("", ", elbow +1 turn"))]
+TWO_WAYS = dict(SCRIPTED, pumping_starts=None, continuations=((None, 1.0), (2.0, 1.0)))
+
+
+def test_at_two_links_the_first_round_pumps_from_the_first_effort_continuation_only(
         monkeypatch):
-    def rule(label, stage, knots, limited):  # only a pumping start of the retry completes
-        return 40.0 if "pumping -1, upright from 0.5 T (retry)" in label else None
+    def rule(label, stage, knots, limited):  # start 1 and one pumping start complete
+        return 40.0 if PUMPED[4] in label else 50.0 if label.split(",")[0] == "start 1" else None
 
     script = Script(monkeypatch, rule)
-    settings = dict(SCRIPTED, pumping_starts=None)  # the default: none in the first round
-    strategy = Strategy(seed_starts=2, retry_starts=1, retry_rounds=2, local_rounds=0,
-                        retry_at_limits=False, **settings)
-    assert not strategy.pumps(PROBLEM) and strategy.retry_pumps(PROBLEM)
+    strategy = Strategy(seed_starts=2, local_rounds=0, **TWO_WAYS)  # pumps by default
+    assert strategy.pumps(PROBLEM) and strategy.pumping_continuations_for(PROBLEM) == 1
     plan = plan_swingup(PROBLEM, solver="snopt", strategy=strategy)
-    pumped = [f"start {4 + k}, pumping {sign}, upright from {blend} T{turn} (retry)"
-              for k, (sign, blend, turn) in enumerate(
-                  (sign, blend, turn) for sign in ("+1", "-1") for blend in ("0.5", "0.75")
-                  for turn in ("", ", elbow +1 turn"))]
-    assert script.labels("seed")[:11] == ["start 1", "start 2", "start 3 (retry)", *pumped]
-    assert plan.success and plan.optima[0]["found_by"] == pumped[4]
-    assert strategy.retry_first(PROBLEM, 1) == 2 + 1 + 8  # round 2 numbers after them
-    # they run every effort-limit continuation, as a first round's starts do
-    more = Script(monkeypatch, rule)
-    plan_swingup(PROBLEM, solver="snopt", strategy=replace(
-        strategy, continuations=((None, 1.0), (2.0, 1.0))))
-    assert [label for label in more.labels("seed") if "pumping" in label] == [
-        *pumped, *(label.replace(" (retry)", ", limits x2 -> x1 (retry)") for label in pumped)]
-    # where the first round pumps, or pumping is off, the retry adds none
+    seeds = script.labels("seed")
+    assert seeds == ["start 1", "start 2", *PUMPED,
+                     "start 1, limits x2 -> x1", "start 2, limits x2 -> x1"]  # no retry
+    assert plan.success and plan.optima[0]["found_by"] == PUMPED[4]
+    assert "(the 8 pumping starts x 1)" in strategy.describe(PROBLEM)
+    # set, they run more continuations; with more links, every one by default
+    every = Script(monkeypatch, rule)
+    plan_swingup(PROBLEM, solver="snopt", strategy=replace(strategy, pumping_continuations=2))
+    assert [label for label in every.labels("seed") if "pumping" in label] == [
+        *PUMPED, *(f"{label}, limits x2 -> x1" for label in PUMPED)]
     three = SwingUpProblem(default_params(3), knots=41)
-    assert not strategy.retry_pumps(three) and strategy.pumps(three)
-    assert not Strategy(pumping_starts=False).retry_pumps(PROBLEM)
-    assert not Strategy(pumping_starts=True).retry_pumps(PROBLEM)
+    assert strategy.pumping_continuations_for(three) == len(strategy.continuations_for(three))
+    assert strategy.skipped_pumping_paths(three, strategy.starts(three, 0, 40)) == []
+    assert Strategy(pumping_continuations=ByLinks(2, 1)).pumping_continuations_for(
+        three) == 1
     off = Script(monkeypatch, rule)
     plan_swingup(PROBLEM, solver="snopt", strategy=replace(strategy, pumping_starts=False))
     assert not any("pumping" in label for label in off.labels("seed"))
+    for bad in (0, True, 1.5, ByLinks(1, 0)):
+        with pytest.raises(ProblemError, match="pumping_continuations"):
+            Strategy(pumping_continuations=bad)
+
+
+def test_where_only_pumping_paths_of_fewer_continuations_complete_the_retry_runs(
+        monkeypatch):
+    def rule(label, stage, knots, limited):  # only one pumping start completes, any way
+        return 40.0 if PUMPED[4] in label else None
+
+    script = Script(monkeypatch, rule)
+    strategy = Strategy(seed_starts=2, local_rounds=0, retry_starts=1, retry_rounds=2,
+                        **TWO_WAYS)
+    plan = plan_swingup(PROBLEM, solver="snopt", strategy=strategy)
+    retried = [label for label in script.labels("seed") if "(retry)" in label]
+    # the first retry round: its new start, the pumping starts from 2x the limits (the
+    # continuation the first round left out), and the first round's starts at the limits
+    assert retried[0] == "start 11 (retry)"
+    assert [label for label in retried if "limits x2" in label] == [
+        f"{label}, limits x2 -> x1 (retry)" for label in PUMPED]
+    assert f"{PUMPED[4]}, at the limits (retry)" in retried
+    assert not any("start 12" in label for label in retried)  # it completed: one round
+    assert plan.success and plan.optima[0]["found_by"].startswith(PUMPED[4])
+    # and where none completes, the first round's pumping optimum is still the plan
+    alone = Script(monkeypatch, lambda label, stage, knots, limited:
+                   40.0 if label == PUMPED[4] else None)
+    plan = plan_swingup(PROBLEM, solver="snopt", strategy=strategy)
+    assert any("start 12 (retry)" == label for label in alone.labels("seed"))  # both rounds
+    assert plan.success and plan.optima[0]["found_by"] == PUMPED[4]
+
+
+def test_the_triage_goes_on_past_pumping_paths_of_fewer_continuations(monkeypatch):
+    def rule(label, stage, knots, limited):  # every pumping path is cheaper than start 2's
+        if "limits" in label or label == "start 1":
+            return None
+        return 30.0 + int(label.split()[1].rstrip(",")) if "pumping" in label else 100.0
+
+    script = Script(monkeypatch, rule)
+    plan = plan_swingup(PROBLEM, solver="snopt", strategy=Strategy(
+        seed_starts=2, local_rounds=0, triage=4, **TWO_WAYS))
+    # 4 pumping paths, 4 more, then start 2 on the problem's grid; no retry
+    assert [c[0] for c in script.calls if c[1] == "refine" and c[2] == 41 and c[5]] == [
+        *PUMPED[:4], *PUMPED[4:], "start 2"]
+    assert not any("(retry)" in label for label in script.labels())
+    assert plan.success and plan.optima[0]["found_by"] == PUMPED[0]
 
 
 @pytest.mark.parametrize("problem, settings", [
@@ -578,7 +625,7 @@ def _scripted_mesh(monkeypatch, meets):
 DENSE = dict(seed_starts=2, local_rounds=0, workers=1, windings=(0,), s_windings=(),
              line_windings=(),
              shoulder_starts=0, late_shoulders=(), late_elbows=(), duration_continuation=None,
-             continuations=((None, 1.0),),
+             continuations=((None, 1.0),), pumping_starts=False,
              reject_miss=None)  # the scripted knots are no trajectory of the model
 
 
@@ -689,7 +736,7 @@ def test_quick_is_a_smaller_strategy():
             problem, 0, strategy.starts_for(problem))))
 
     three = SwingUpProblem(default_params(3), knots=41)
-    assert paths(QUICK, PROBLEM) == 12 and paths(Strategy(), PROBLEM) == 45
+    assert paths(QUICK, PROBLEM) == 12 and paths(Strategy(), PROBLEM) == 15 * 3 + 8
     assert QUICK.continuations_for(PROBLEM) == ((None, 1.0), (3.0, 1.0))
     assert paths(QUICK, three) < paths(Strategy(), three)
     assert QUICK.continuations_for(three) == ((None, 1.0),)  # longer chains: from no limit
@@ -861,12 +908,12 @@ def test_longer_chains_wind_every_further_elbow_both_ways():
     three = SwingUpProblem(default_params(3), knots=41)
     strategy = Strategy()
     # the first elbow's starts: 6 for 2 links, 10 for more (Strategy.first_elbow_starts);
-    # for more, 16 pumping starts too (4 sign patterns x 2 blends x 2 windings)
+    # the pumping starts (sign patterns x 2 blends x 2 windings: 8 for 2 links, 16 for more)
     # plus, for 2 links, the two S-shaped ones (Strategy.s_windings_for) and the three
     # shoulder starts (Strategy.shoulder_starts_for) and the two late ones
     # (Strategy.late_shoulders_for) and the late elbow one (Strategy.late_elbows_for) and
     # the unperturbed winding (Strategy.line_windings_for)
-    assert strategy.starts_for(PROBLEM) == 15 and strategy.starts_for(three) == 15 + 16
+    assert strategy.starts_for(PROBLEM) == 15 + 8 and strategy.starts_for(three) == 15 + 16
     assert strategy.starts_for(SwingUpProblem(default_params(4), knots=41)) == 18 + 16
     assert Strategy(seed_starts=3, pumping_starts=False).starts_for(three) == 8
     assert Strategy(pumping_starts=True).starts_for(PROBLEM) == 15 + 8
@@ -994,7 +1041,7 @@ def test_late_shoulder_starts_swing_first_and_turn_the_first_link_round_after():
     three = SwingUpProblem(default_params(3), knots=41)
     assert Strategy().late_shoulders_for(three) == () and Strategy().starts_for(three) == 31
     assert Strategy(late_shoulders=ByLinks((), (0.5,))).starts_for(three) == 32
-    assert Strategy(late_shoulders=()).starts_for(PROBLEM) == 13
+    assert Strategy(late_shoulders=()).starts_for(PROBLEM) == 13 + 8
     assert QUICK.late_shoulders_for(PROBLEM) == ()
 
 
@@ -1023,7 +1070,7 @@ def test_late_elbow_start_swings_first_and_turns_the_elbow_round_after():
     assert Strategy().late_elbows_for(three) == ((0.5, 1.5),)
     assert Strategy().late_elbows_for(four) == ()  # measured dearer there (stop 51)
     assert Strategy(late_elbows=ByLinks(None, ((0.4, 2),))).late_elbows_for(four) == ((0.4, 2),)
-    assert Strategy(late_elbows=()).starts_for(PROBLEM) == 14
+    assert Strategy(late_elbows=()).starts_for(PROBLEM) == 14 + 8
     assert Strategy(late_elbows=ByLinks((), ((0.3, 1), (0.6, -1)))).starts_for(three) == 32
     # with more links, the last elbow 1.5 revolutions, the others on the straight line; the
     # time budget's re-winding of every elbow in turn leaves it as it is
@@ -1356,7 +1403,7 @@ def test_line_windings_turn_the_elbow_out_and_back_from_the_straight_line_unpert
     starts = strategy.starts(PROBLEM, 0, strategy.starts_for(PROBLEM))
     last = starts[-1]  # after every other start of the first round
     assert (last.index, last.winding, last.mode, last.perturbed, last.free, last.joint) == (
-        14, 1.0, 1, False, True, 1)  # a fixed duration: with the duration continuation
+        14 + 8, 1.0, 1, False, True, 1)  # a fixed duration: with the duration continuation
     assert "elbow +1 turn, unperturbed" in last.label
     line = initial_guess(PROBLEM, Start(0), 21)
     guess = initial_guess(PROBLEM, last, 21)
@@ -1372,9 +1419,9 @@ def test_line_windings_turn_the_elbow_out_and_back_from_the_straight_line_unpert
     three = SwingUpProblem(default_params(3), knots=41)
     assert strategy.line_windings_for(three) == () and QUICK.line_windings_for(PROBLEM) == ()
     assert Strategy(line_windings=ByLinks((), (1.0, -1.0))).starts_for(three) == 33
-    assert Strategy(line_windings=()).starts_for(PROBLEM) == 14
+    assert Strategy(line_windings=()).starts_for(PROBLEM) == 14 + 8
     retry = strategy.starts(PROBLEM, strategy.retry_first(PROBLEM, 0), 2)
-    assert [s.index for s in retry] == [15, 16] and all(s.perturbed for s in retry)
+    assert [s.index for s in retry] == [23, 24] and all(s.perturbed for s in retry)
     for bad in ((0.0,), (float("inf"),), 1.0, ByLinks((1.0,), ("x",))):
         with pytest.raises(ProblemError, match="line_windings"):
             Strategy(line_windings=bad)
