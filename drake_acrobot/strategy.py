@@ -658,9 +658,9 @@ class Strategy:
     def pumping_continuations_for(self, problem) -> int:
         """How many of :meth:`continuations_for` the pumping starts run (the first ones):
         ``pumping_continuations``, or by default the first only at 2 links (a rollout keeps
-        within the effort limits by construction; every continuation cost 1.28 times the
-        iterations of the random table at 2 links, the first alone about none more: stop
-        60), every one with more links."""
+        within the effort limits by construction; measured, stop 60: from every one they
+        cost random acrobots 2-13 1.28 times the IPOPT iterations, from the first the random
+        table 1.03-1.07 times, its plans the same or cheaper), every one with more links."""
         every = len(self.continuations_for(problem))
         return min(every, _by_links(self.pumping_continuations, problem, 1, every))
 
