@@ -26,7 +26,8 @@ from drake_acrobot.swingup import (
 # A small problem every solver handles in a few seconds: 2 links, 11 knots, 4 s, |u| <= 10.
 SMALL = SwingUpProblem(default_params(2), knots=11)
 FAST = Strategy(seed_starts=4, s_windings=(), line_windings=(), shoulder_starts=0,  # no search
-                late_shoulders=(), late_elbows=(), mesh_tolerance=None, local_rounds=0)
+                late_shoulders=(), late_elbows=(), pumping_starts=False, mesh_tolerance=None,
+                local_rounds=0)
 
 
 @pytest.fixture(scope="module")
